@@ -90,3 +90,48 @@ def test_rk4_at_the_plant_step_has_converged():
     # edges and s' kinks where a magnet crosses a girder joint (docs/multibody.md); at these
     # error levels that is immaterial)
     assert err[2] > err[5] > err[10] > err[20] and err[2] / err[10] > 10.0
+
+
+
+def _ride_over_a_window_move(measure_first: bool) -> tuple[np.ndarray, np.ndarray, int]:
+    """An open-loop ride (held voltages) until 5 samples after the first girder-window move,
+    measuring before every step as ``run_multibody_loop`` does, or never.
+
+    Returns the final state, the gaps and d_gw measured after every step [m], shape
+    (samples, 2, 48) (empty without measuring), and the sample at whose start the window moved.
+    """
+    plant = _plant()
+    X = plant.initial_state()
+    U = _nominal_voltage(plant, X)
+    first, moved, k = plant.window.first, None, 0
+    signals = []
+    while moved is None or k < moved + 5:
+        t = k * plant.delta
+        if measure_first:
+            plant.measure(X, t)
+        X = plant.step(X, U, t)
+        if moved is None and plant.window.first != first:
+            moved = k
+        k += 1
+        if measure_first:
+            m = plant.measure(X, k * plant.delta)
+            signals.append((m["s"], m["d_gw"]))
+    return X, np.array(signals), moved
+
+
+def test_measuring_does_not_change_the_ride_across_a_girder_window_move():
+    """``measure`` is a pure function of (X, t): a ride that measures before every step ends in
+    the same state as one that never does, also when the girder window moves on meanwhile. (The
+    window moving inside ``measure`` while the loop kept the old state shifted every girder's
+    modal state by one span: the validation ride's gaps jumped by 1.2 mm and it lost levitation.)
+    """
+    X_a, _, moved_a = _ride_over_a_window_move(measure_first=False)
+    X_b, sig_b, moved_b = _ride_over_a_window_move(measure_first=True)
+    assert moved_a == moved_b and moved_a > 10  # the ride crossed a window move
+    np.testing.assert_array_equal(X_b, X_a)
+    # the guideway seen by the magnets is continuous across the move: its largest change in one
+    # sample there is no larger than anywhere else in the ride
+    d_gw = sig_b[:, 1]
+    jump = np.abs(np.diff(d_gw, axis=0)).max(axis=1)
+    at_move = jump[moved_b - 2:moved_b + 2].max()
+    assert at_move <= 1.05 * jump[:moved_b - 2].max()

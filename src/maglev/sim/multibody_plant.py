@@ -147,13 +147,15 @@ class MultibodyPlant:
                                            offset=self.x_start + self.x_magnet)
         return d, d_dot
 
-    def _shapes(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """Mode shapes of the current window at all magnets and times: (Phi, dPhi), each of shape
-        (n_girder_modes, len(times), n_units)."""
-        if self.window is None:
+    def _shapes(self, times: np.ndarray, window: GirderWindow | None = None,
+                ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Mode shapes of ``window`` (default the plant's) at all magnets and times: (Phi, dPhi),
+        each of shape (n_girder_modes, len(times), n_units)."""
+        window = self.window if window is None else window
+        if window is None:
             return None
         x = self.track_positions(times)
-        Phi, dPhi = self.window.shapes(x.ravel())
+        Phi, dPhi = window.shapes(x.ravel())
         return (Phi.reshape(Phi.shape[0], *x.shape), dPhi.reshape(dPhi.shape[0], *x.shape))
 
     # ------------------------------------------------------------------ dynamics
@@ -244,26 +246,44 @@ class MultibodyPlant:
         return X
 
     def follow(self, X: np.ndarray, t: float) -> np.ndarray:
-        """Move the girder window with the vehicle (between samples); returns the state in it."""
+        """Move the girder window with the vehicle (between samples); returns the state in it.
+
+        This changes the plant: ``X`` (in the layout of the current ``self.window``) is returned
+        in the layout of the moved window, and every state the caller keeps must be the returned
+        one. ``step`` does this itself; nothing else calls it.
+        """
+        win, X = self._window_at(X, t)
+        self.window = win
+        return X
+
+    def _window_at(self, X: np.ndarray, t: float) -> tuple[GirderWindow | None, np.ndarray]:
+        """The window moved to the vehicle at time t and ``X`` in its layout, without changing
+        the plant (``self.window`` stays)."""
         if self.window is None:
-            return X
+            return None, X
         win, y = self.window.follow(X[self._sl_g], self.track_positions(t))
         if win is self.window:
-            return X
-        self.window = win
+            return win, X
         X = X.copy()
         X[self._sl_g] = y
-        return X
+        return win, X
 
     def measure(self, X: np.ndarray, t: float) -> Measurement:
         """All signals at time t (accelerations from the dynamics at that instant).
 
         The accelerations do not depend on the coil voltage (the force follows the electrical
         state), so they are evaluated with U = 0.
+
+        A pure function of (X, t): it never moves the plant's girder window. ``X`` is in the
+        layout of the current ``self.window`` (as ``step`` returns it); if the vehicle has
+        passed a girder since, the moved window is used here only, and ``step`` moves the
+        plant's own window and the state together. (Moving ``self.window`` here while the
+        caller keeps the old ``X`` shifted every girder's modal state by one span at each window
+        move: the gaps jumped by up to 1.2 mm and the validation ride lost levitation.)
         """
-        X = self.follow(X, t)
+        win, X = self._window_at(X, t)
         times = np.array([t])
-        sh = self._shapes(times)
+        sh = self._shapes(times, win)
         r, r_dot = self._rigid(times)
         Phi, dPhi = (None, None) if sh is None else (sh[0][:, 0], sh[1][:, 0])
         _, (s, s_dot, F, d, d_dot, qdd) = self._evaluate(X, np.zeros(self.n_units), Phi, dPhi,
