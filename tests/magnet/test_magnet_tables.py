@@ -77,7 +77,7 @@ def test_cache_roundtrip_and_hash(params, tmp_path):
     assert isinstance(MagnetTables.load_npz(files[0]), MagnetTables)
 
 
-@pytest.mark.parametrize("method", ["bspline", "linear", "surrogate", "analytic"])
+@pytest.mark.parametrize("method", ["circuit", "bspline", "linear", "surrogate", "analytic"])
 def test_controller_magnet_equilibrium(params, method):
     from maglev.vehicle import two_mass_model
 

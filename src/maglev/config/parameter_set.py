@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import tomli_w
-from pydantic import Field, ValidationError
+from pydantic import Field, ValidationError, model_validator
 
 from maglev.config.errors import ParameterError
 from maglev.config.quantity import split_tagged
@@ -41,6 +41,14 @@ class ParameterSet(Section):
     controller: ControllerParams = ControllerParams()
     scenario: ScenarioParams = ScenarioParams()
     multibody: MultibodyParams = MultibodyParams()
+
+    @model_validator(mode="after")
+    def _circuit_eval_needs_a_circuit(self) -> ParameterSet:
+        if self.controller.magnet_eval == "circuit" and self.magnet.kind == "table":
+            raise ValueError("controller.magnet_eval = 'circuit' evaluates the equivalent circuit, "
+                             "but magnet.kind = 'table' has none behind its tables; set "
+                             "controller.magnet_eval to 'bspline' (or 'linear')")
+        return self
 
 
 def _strip_tags(raw: Any, key: str, tags: dict[str, dict[str, str]]) -> Any:

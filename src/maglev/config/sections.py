@@ -158,8 +158,8 @@ class ControllerParams(Section):
     max_sqp_iter: int = Field(50, ge=1, le=1000, description="SQP iteration limit [-]")
     fallback_after: int = Field(5, ge=1, le=10000,
                                 description="consecutive solver failures before the baseline takes over [-]")
-    magnet_eval: Literal["bspline", "linear", "surrogate", "analytic"] = Field(
-        "bspline", description="how the controller model evaluates the magnet tables")
+    magnet_eval: Literal["circuit", "bspline", "linear", "surrogate", "analytic"] = Field(
+        "circuit", description="how the controller model evaluates the magnet")
     weights: dict[str, WeightSet] = Field(default_factory=_default_weights)
 
     @model_validator(mode="after")

@@ -7,7 +7,9 @@
 
 ``magnet.kind``: ``circuit`` (our equivalent circuit's tables), ``table`` (``magnet.table_file``),
 ``ideal`` (F = k I^2 / s^2 with k = mu0 N^2 (n_poles pole_area / 2) / 4).
-``controller.magnet_eval``: ``bspline`` / ``linear`` (CasADi interpolants, MX), ``surrogate``
+``controller.magnet_eval``: ``circuit`` (the equivalent circuit itself as SX arithmetic, for
+``kind = circuit`` only: ``maglev.magnet.circuit_symbolic``), ``bspline`` / ``linear`` (CasADi
+interpolants of the tables, MX), ``surrogate``
 (smooth co-energy fit, SX), ``analytic`` (the ideal formula: for kind = ideal it is that magnet;
 for tabulated kinds an ideal magnet whose k matches the tables at the nominal point, so the
 equilibrium current is the same).
@@ -55,6 +57,13 @@ def controller_magnet(params: ParameterSet) -> MagnetModel:
     if params.magnet.kind == "ideal":
         return ideal_magnet(params.magnet)
     tables = magnet_tables(params)
+    if method == "circuit":
+        if params.magnet.kind != "circuit":
+            raise ValueError(f"controller.magnet_eval = 'circuit' needs magnet.kind = 'circuit' "
+                             f"(got {params.magnet.kind!r}: tables without a circuit behind them); "
+                             "use 'bspline' or 'linear'")
+        from maglev.magnet.circuit_symbolic import SymbolicCircuitMagnet
+        return SymbolicCircuitMagnet(params.magnet, I_max=float(tables.I[-1]))
     if method == "analytic":
         tm = TableMagnet(tables, "linear")
         s_nom, load = params.vehicle.s_nom, params.vehicle.load

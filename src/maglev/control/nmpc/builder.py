@@ -91,7 +91,7 @@ def build_controller(name: str = "C2M", params: ParameterSet | None = None, *,
 
     Parameters
     ----------
-    name : {"C1M", "C2M", "C2ML", "C2ML-NU", "C2M-RTI", "C2ML-NU-RTI"}
+    name : {"C1M", "C2M", "C2ML", "C2ML-NU", "C1M-RTI", "C2M-RTI", "C2ML-NU-RTI"}
         Preset (model, horizon, grid, SQP or SQP_RTI); see ``presets.py``.
     params : ParameterSet, optional
         Parameter set; default the shipped transrapid-like set.

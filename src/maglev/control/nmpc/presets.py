@@ -16,6 +16,7 @@ Additions for real time (issue 7, not in the paper):
 name         model         horizon    grid
 ===========  ============  =========  ==========================================================
 C2ML-NU      two mass      500 ms     60 intervals: 20 of 1 ms, then 40 growing geometrically
+C1M-RTI      single mass   50 ms      as C1M, SQP_RTI (the 48-unit studies' cheap C1M)
 C2M-RTI      two mass      50 ms      as C2M, SQP_RTI (one QP per sample, preparation off-line)
 C2ML-NU-RTI  two mass      500 ms     as C2ML-NU, SQP_RTI
 ===========  ============  =========  ==========================================================
@@ -131,6 +132,7 @@ PRESETS: dict[str, Preset] = {
     "C2M": Preset("C2M", "two_mass", 0.050, 50),
     "C2ML": Preset("C2ML", "two_mass", 0.500, 500),
     "C2ML-NU": Preset("C2ML-NU", "two_mass", 0.500, 60, nonuniform_grid(0.500, 20, 0.001, 40)),
+    "C1M-RTI": Preset("C1M-RTI", "single_mass", 0.050, 50, solver="SQP_RTI"),
     "C2M-RTI": Preset("C2M-RTI", "two_mass", 0.050, 50, solver="SQP_RTI"),
     "C2ML-NU-RTI": Preset("C2ML-NU-RTI", "two_mass", 0.500, 60, nonuniform_grid(0.500, 20, 0.001, 40),
                           solver="SQP_RTI"),

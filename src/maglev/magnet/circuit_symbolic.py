@@ -1,0 +1,203 @@
+"""The equivalent circuit evaluated directly in CasADi SX: an accurate, cheap controller magnet.
+
+The reluctance network of ``maglev.magnet.circuit`` has one unknown per cell, the gap flux phi,
+and one residual r(phi) = H_c(B_c) l_c + V_m(phi) - N I that is increasing and convex in phi, with
+every term in closed form (the Froehlich B-H curve has an explicit inverse). Newton's method
+started at the upper end of the bracket, phi_0 = N I / (2 R_g) (iron drops neglected), therefore
+decreases monotonically to the root and never leaves the bracket: a fixed number of unrolled
+Newton steps is a smooth, branch-free SX expression of (s, I). psi, psi_I, psi_s and F then follow
+from the converged phi with the same implicit-derivative formulas as ``MagnetCircuit.solve``.
+
+Why: the tables as CasADi B-spline interpolants (MX: four 2-D splines and their Jacobians in
+every RK4 stage) make a C2M solve about 1.5x as expensive as this expression, a few hundred
+floating-point operations exact to the circuit up to the Newton truncation (``N_NEWTON`` steps
+put it at rounding level on the whole table box; see ``newton_error``). Measured costs:
+``docs/magnet_tables.md``. It needs ``magnet.kind = "circuit"``: imported tables have no circuit
+behind them and keep the interpolants.
+
+Inputs are clamped to the table box [table_s_min, table_s_max] x [I_floor, I_max] like the
+interpolants, so SQP iterates far outside the operating range stay finite; I_floor > 0 keeps the
+flux away from the B = 0 end where the single-branch B-H inverse is fine but F has zero slope.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from maglev.config import MagnetParams
+from maglev.magnet.base import MU0, MagnetModel, is_symbolic
+from maglev.magnet.circuit import MagnetCircuit
+
+N_NEWTON = 5
+"""Default number of unrolled Newton steps: relative error below 2e-12 on the whole table box
+(4 steps: 6e-13 in [5, 15] mm x [0.5, 2] I_nom but 2e-6 on the box)."""
+
+
+class SymbolicCircuitMagnet(MagnetModel):
+    """``MagnetModel`` of the equivalent circuit as CasADi SX arithmetic (no interpolants).
+
+    Parameters
+    ----------
+    magnet : MagnetParams
+        Geometry, winding, iron and leakage of the half-magnet (``kind = "circuit"``).
+    I_max : float
+        Upper clamp of the current [A] (the tables' largest current).
+    n_newton : int
+        Unrolled Newton steps of the flux solve.
+
+    Notes
+    -----
+    numpy input is evaluated through the same SX expression (a compiled-once CasADi function), so
+    the equilibrium current of a controller model built on this magnet is exactly at rest in it.
+    """
+
+    symbol_type = ca.SX
+
+    def __init__(self, magnet: MagnetParams, I_max: float, n_newton: int = N_NEWTON) -> None:
+        if n_newton < 1:
+            raise ValueError(f"SymbolicCircuitMagnet: n_newton must be >= 1, got {n_newton}")
+        self.circuit = MagnetCircuit(magnet)
+        self.resistance = self.circuit.resistance
+        self.n_newton = int(n_newton)
+        self.s_bounds = (float(magnet.table_s_min), float(magnet.table_s_max))
+        self.I_bounds = (1e-3 * float(I_max), float(I_max))
+        s, i = ca.SX.sym("s"), ca.SX.sym("I")
+        self._numeric = ca.Function("circuit_magnet", [s, i], [ca.vertcat(*self._quantities(s, i))],
+                                    ["s", "I"], ["F_psi_psiI_psis"])
+        self._last: tuple[Any, Any, tuple] | None = None
+        self._i_nom_cache: dict[tuple[float, float], float] = {}
+
+    # ---------------------------------------------------------------- closed-form circuit
+    def _H(self, B: Any) -> Any:
+        """Froehlich inverse H(B) [A/m] for B >= 0, the form free of cancellation for B < J_s."""
+        c = self.circuit
+        b = MU0 * c.Ha + c.Js - B
+        return 2.0 * B * c.Ha / (b + ca.sqrt(b * b + 4.0 * MU0 * B * c.Ha))
+
+    def _nu(self, H: Any) -> Any:
+        """Differential reluctivity dH/dB [A/(m T)] at field strength H >= 0."""
+        c = self.circuit
+        return 1.0 / (MU0 + c.Js * c.Ha / ((c.Ha + H) ** 2))
+
+    def _network(self, phi: Any, Rg: Any, theta: Any) -> tuple[Any, ...]:
+        """Residual r, dr/dphi and the intermediate terms of the network at gap flux phi."""
+        c = self.circuit
+        H_st = self._H(phi / c.A_st)
+        Vm = 2.0 * Rg * phi + c.l_st * H_st
+        dV = 2.0 * Rg + c.l_st * self._nu(H_st) / c.A_st
+        phi_l = c.P_l * Vm
+        H_c = self._H((phi + phi_l) / c.A_c)
+        kc = c.l_c * self._nu(H_c) / c.A_c
+        dphit = 1.0 + c.P_l * dV
+        r = c.l_c * H_c + Vm - theta
+        dr = kc * dphit + dV
+        return r, dr, phi_l, kc, dphit
+
+    def _B(self, H: Any) -> Any:
+        """Froehlich B(H) [T] for H >= 0."""
+        c = self.circuit
+        return MU0 * H + c.Js * H / (c.Ha + H)
+
+    def _initial_flux(self, theta: Any, Rg: Any) -> Any:
+        """Closed-form starting gap flux [Wb] of a lumped network: one iron path of length
+        l_c + l_st at the core's flux density B = k phi / A_c (k = 1 + 2 P_l R_g: the leakage
+        share), so theta = 2 R_g A_c B(H) / k + (l_c + l_st) H, a quadratic in H with the
+        Froehlich B(H). It overestimates the stator's drop, so it starts at or left of the root;
+        Newton's first step then lands right of it (r is convex) and descends monotonically."""
+        c = self.circuit
+        k = 1.0 + 2.0 * c.P_l * Rg
+        a = 2.0 * Rg * c.A_c / k
+        li = c.l_c + c.l_st
+        qa = a * MU0 + li
+        qb = a * (MU0 * c.Ha + c.Js) + li * c.Ha - theta
+        qc = theta * c.Ha
+        H = 2.0 * qc / (qb + ca.sqrt(qb * qb + 4.0 * qa * qc))
+        return c.A_c * self._B(H) / k
+
+    def _quantities(self, s: Any, I: Any) -> tuple[Any, Any, Any, Any]:
+        """(F, psi, psi_I, psi_s) as expressions of (s, I), inputs clamped to the box."""
+        c = self.circuit
+        s = ca.fmin(ca.fmax(s, self.s_bounds[0]), self.s_bounds[1])
+        I = ca.fmin(ca.fmax(I, self.I_bounds[0]), self.I_bounds[1])
+        theta = c.N * I
+        a = (c.w + c.c * s) * (c.d + c.c * s)
+        da = c.c * (c.w + c.c * s) + c.c * (c.d + c.c * s)
+        Rg = s / (MU0 * a)
+        dRg = (a - s * da) / (MU0 * a * a)
+        phi = self._initial_flux(theta, Rg)
+        for _ in range(self.n_newton):
+            r, dr, *_ = self._network(phi, Rg, theta)
+            phi = phi - r / dr
+        _, dr, phi_l, kc, dphit = self._network(phi, Rg, theta)
+        dV_ds = 2.0 * dRg * phi
+        dphi_dI = c.N / dr
+        dphi_ds = -dV_ds * (1.0 + kc * c.P_l) / dr
+        nN = c.n_pp * c.N
+        psi = nN * (phi + phi_l) + c.L_sigma * I
+        psi_I = nN * dphit * dphi_dI + c.L_sigma
+        psi_s = nN * (dphit * dphi_ds + c.P_l * dV_ds)
+        force = c.n_pp * phi * phi * dRg
+        return force, psi, psi_I, psi_s
+
+    def _symbolic(self, s: Any, I: Any) -> tuple:
+        # The vehicle models ask for F, psi_I and psi_s of the same (s, I) objects: build the
+        # Newton chain once per pair so the generated code does not repeat it.
+        if self._last is None or self._last[0] is not s or self._last[1] is not I:
+            self._last = (s, I, self._quantities(s, I))
+        return self._last[2]
+
+    def evaluate(self, s: Any, I: Any) -> np.ndarray:
+        """All four quantities (numpy): rows F [N], psi [Wb], psi_I [H], psi_s [Wb/m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (4,) + broadcast shape of ``s`` and ``I``
+        """
+        s, I = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(I, dtype=float))
+        out = self._numeric.map(s.size)(s.ravel()[None, :], I.ravel()[None, :])
+        return np.asarray(out, dtype=float).reshape((4,) + s.shape)
+
+    def _get(self, k: int, s: Any, I: Any) -> Any:
+        if isinstance(s, ca.MX) or isinstance(I, ca.MX):
+            if self._last is None or self._last[0] is not s or self._last[1] is not I:
+                self._last = (s, I, ca.vertsplit(self._numeric(s, I)))
+            return self._last[2][k]
+        if is_symbolic(s, I):
+            return self._symbolic(s, I)[k]
+        return self.evaluate(s, I)[k]
+
+    def force(self, s: Any, I: Any) -> Any:
+        return self._get(0, s, I)
+
+    def flux_linkage(self, s: Any, I: Any) -> Any:
+        return self._get(1, s, I)
+
+    def dpsi_dI(self, s: Any, I: Any) -> Any:
+        return self._get(2, s, I)
+
+    def dpsi_ds(self, s: Any, I: Any) -> Any:
+        return self._get(3, s, I)
+
+    def nominal_current(self, s: float, load: float) -> float:
+        """Current [A] carrying ``load`` [N] at gap ``s`` [m] in this evaluation (cached)."""
+        key = (float(s), float(load))
+        if key not in self._i_nom_cache:
+            self._i_nom_cache[key] = super().nominal_current(s, load)
+        return self._i_nom_cache[key]
+
+    def newton_error(self, s: np.ndarray, I: np.ndarray) -> float:
+        """Largest relative error of F, psi, psi_I, psi_s against the converged numpy circuit.
+
+        Parameters
+        ----------
+        s, I : numpy.ndarray
+            Gaps [m] and currents [A] (broadcast), inside the clamp box.
+        """
+        ref = self.circuit.solve(s, I)
+        ours = self.evaluate(s, I)
+        refs = (ref.force, ref.psi, ref.psi_I, ref.psi_s)
+        return float(max(np.max(np.abs(o - r) / np.maximum(np.abs(r), 1e-300))
+                         for o, r in zip(ours, refs, strict=True)))
