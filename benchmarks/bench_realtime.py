@@ -20,10 +20,12 @@ import numpy as np
 
 from maglev.config import load_params
 from maglev.control.nmpc import build_controller
+from maglev.control.nmpc.presets import get_preset
 from maglev.control.testbed import run_loop, sine_guideway
 
 LEVERS = {
-    "default": {},
+    "default": {"hpipm_mode": "BALANCE", "qp_solver_cond_N": "N"},  # acados' defaults
+    "preset": {},  # the preset as shipped (RTI presets: SPEED_ABS, condensed to N / 5)
     "hpipm_SPEED": {"hpipm_mode": "SPEED"},
     "hpipm_SPEED_ABS": {"hpipm_mode": "SPEED_ABS"},
     "qp_iter_max_10": {"qp_solver_iter_max": 10},
@@ -31,6 +33,10 @@ LEVERS = {
     "cond_N_10": {"qp_solver_cond_N": 10},
     "cond_N_5": {"qp_solver_cond_N": 5},
     "O3_native": {"ext_fun_compile_flags": "-O3 -march=native"},
+    "cond_N_12": {"qp_solver_cond_N": 12},
+    "SPEED_ABS+cond_N_10": {"hpipm_mode": "SPEED_ABS", "qp_solver_cond_N": 10},
+    "SPEED_ABS+cond_N_12": {"hpipm_mode": "SPEED_ABS", "qp_solver_cond_N": 12},
+    "SPEED_ABS+cond_N_5": {"hpipm_mode": "SPEED_ABS", "qp_solver_cond_N": 5},
 }
 
 
@@ -45,6 +51,7 @@ def levers(preset: str, steps: int, names: list[str]) -> None:
     for name in names:
         opts = dict(LEVERS[name])
         cond = opts.pop("qp_solver_cond_N", None)
+        cond = get_preset(preset).intervals if cond == "N" else cond
         ctrl = build_controller(preset, params, solver_options=opts, qp_solver_cond_N=cond)
         model = ctrl.spec.model
         kick = np.zeros(model.nx)

@@ -55,7 +55,10 @@ def build_spec(name: str = "C2M", params: ParameterSet | None = None, *,
     Q, R = _weights(params, weights)
     scaling = scaling or OutputScaling.default(model.y_labels)
     c = params.controller
-    options = dict(solver_options or {})
+    options = dict(preset.qp_options)
+    options.update(solver_options or {})
+    if qp_solver_cond_N is None:
+        qp_solver_cond_N = preset.qp_cond_N
     if preset.solver != "SQP":
         options.setdefault("nlp_solver_type", preset.solver)
     return OcpSpec(

@@ -16,9 +16,10 @@ Additions for real time (issue 7, not in the paper):
 name         model         horizon    grid
 ===========  ============  =========  ==========================================================
 C2ML-NU      two mass      500 ms     60 intervals: 20 of 1 ms, then 40 growing geometrically
-C1M-RTI      single mass   50 ms      as C1M, SQP_RTI (the 48-unit studies' cheap C1M)
-C2M-RTI      two mass      50 ms      as C2M, SQP_RTI (one QP per sample, preparation off-line)
-C2ML-NU-RTI  two mass      500 ms     as C2ML-NU, SQP_RTI
+C1M-RTI      single mass   50 ms      as C1M, SQP_RTI
+C2M-RTI      two mass      50 ms      as C2M, SQP_RTI (one QP per sample, preparation off-line;
+                                       HPIPM SPEED_ABS, condensed to 10 stages)
+C2ML-NU-RTI  two mass      500 ms     as C2ML-NU, SQP_RTI (SPEED_ABS, condensed to 12)
 ===========  ============  =========  ==========================================================
 
 The long intervals of the non-uniform grid are integrated with several RK4 steps each, so that no
@@ -66,6 +67,18 @@ class Preset:
         the uniform grid T / N.
     solver : {"SQP", "SQP_RTI"}
         SQP to convergence (the paper) or real-time iterations (one QP per sample).
+    qp_cond_N : int or None
+        Partial-condensing horizon of HPIPM (None: acados' default N, no condensing).
+    qp_options : tuple of (str, value)
+        Further acados solver options of the preset (e.g. ``("hpipm_mode", "SPEED_ABS")``).
+
+    Notes
+    -----
+    The paper's presets keep acados' default QP settings. The RTI presets use the levers that won
+    in ``benchmarks/bench_realtime.py levers`` (``benchmarks/README.md``): HPIPM ``SPEED_ABS`` and
+    partial condensing to N / 5 stages cut the feedback time 2.5-3.5x, changing the voltage by at
+    most 1.3e-3 V. The same levers do not carry over to SQP to convergence at ``nlp_tol`` 1e-6:
+    SPEED_ABS's less accurate QPs never reach the tolerance (every sample fails).
     """
 
     name: str
@@ -74,6 +87,8 @@ class Preset:
     intervals: int
     time_steps: tuple[float, ...] | None = None
     solver: SolverKind = "SQP"
+    qp_cond_N: int | None = None
+    qp_options: tuple[tuple[str, object], ...] = ()
 
     @property
     def interval(self) -> float:
@@ -127,15 +142,19 @@ def nonuniform_grid(horizon: float, n_fine: int, dt_fine: float, n_coarse: int) 
     return tuple([dt_fine] * n_fine + [float(h) for h in coarse])
 
 
+_RTI_QP = (("hpipm_mode", "SPEED_ABS"),)
+
 PRESETS: dict[str, Preset] = {
     "C1M": Preset("C1M", "single_mass", 0.050, 50),
     "C2M": Preset("C2M", "two_mass", 0.050, 50),
     "C2ML": Preset("C2ML", "two_mass", 0.500, 500),
     "C2ML-NU": Preset("C2ML-NU", "two_mass", 0.500, 60, nonuniform_grid(0.500, 20, 0.001, 40)),
-    "C1M-RTI": Preset("C1M-RTI", "single_mass", 0.050, 50, solver="SQP_RTI"),
-    "C2M-RTI": Preset("C2M-RTI", "two_mass", 0.050, 50, solver="SQP_RTI"),
+    "C1M-RTI": Preset("C1M-RTI", "single_mass", 0.050, 50, solver="SQP_RTI", qp_cond_N=10,
+                      qp_options=_RTI_QP),
+    "C2M-RTI": Preset("C2M-RTI", "two_mass", 0.050, 50, solver="SQP_RTI", qp_cond_N=10,
+                      qp_options=_RTI_QP),
     "C2ML-NU-RTI": Preset("C2ML-NU-RTI", "two_mass", 0.500, 60, nonuniform_grid(0.500, 20, 0.001, 40),
-                          solver="SQP_RTI"),
+                          solver="SQP_RTI", qp_cond_N=12, qp_options=_RTI_QP),
 }
 
 
