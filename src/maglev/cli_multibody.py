@@ -18,7 +18,7 @@ from maglev.cli_common import (
 from maglev.config import ParameterError, ParameterSet
 
 console = Console()
-MAGNET_EVALS = ("analytic", "surrogate", "bspline", "linear", "params")
+MAGNET_EVALS = ("analytic", "circuit", "surrogate", "bspline", "linear", "params")
 
 
 def _with_magnet_eval(params: ParameterSet, magnet_eval: str) -> ParameterSet:

@@ -308,7 +308,7 @@ def solve_with_acados(controller, x0: np.ndarray, p: np.ndarray, *,
             restore_acados_tolerance(controller)
         io.reset()
         # the solver now holds p: make the controller's next step write its own parameters again
-        controller._p_last[:] = np.nan
+        controller.invalidate_parameters()
     return OcpSolution(u0=float(U[0]), cost=trajectory_cost(controller.spec, X, U, p), X=X, U=U,
                        stats=stats)
 

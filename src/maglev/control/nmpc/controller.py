@@ -15,11 +15,18 @@ from __future__ import annotations
 
 import time
 
+import casadi as ca
 import numpy as np
 
 from maglev.control.nmpc.fallback import FailureLog
 from maglev.control.nmpc.ocp import OcpSpec
 from maglev.control.nmpc.solver_io import SolverIO
+
+def used_parameters(model) -> np.ndarray:  # noqa: ANN001
+    """Mask (n_p,) of the parameters that the model's dynamics or outputs depend on."""
+    out = ca.vertcat(model.f_expl, model.y)
+    return np.array([ca.depends_on(out, model.p[i]) for i in range(model.p.shape[0])])
+
 
 _MODES = {"nmpc": 0, "shifted": 1, "baseline": 2}
 _STAT_KEYS = ("t", "U", "status", "sqp_iter", "time_tot", "time_qp", "time_lin", "wall", "mode")
@@ -88,6 +95,7 @@ class NmpcController:
         self._X_plan = np.zeros((self.N + 1, self.nx))
         self._U_plan = np.zeros((self.N, 1))
         self._p_last = np.full(2, np.nan)
+        self._p_used = used_parameters(m)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -166,7 +174,7 @@ class NmpcController:
         x = self._sanitise(t, np.asarray(x_meas, dtype=float).reshape(self.nx))
         p = self._sanitise_params(t, p)
         io.set_x0(x)
-        if not np.array_equal(p, self._p_last):
+        if self._params_changed(p):
             io.set_params(p)
             self._p_last[:] = p
         age = self._age
@@ -190,6 +198,17 @@ class NmpcController:
         return U
 
     # ------------------------------------------------------------------ step helpers
+    def invalidate_parameters(self) -> None:
+        """Forget which parameters the solver holds: the next solve sends them again (call it
+        after writing parameters to the solver directly)."""
+        self._p_last[:] = np.nan
+
+    def _params_changed(self, p: np.ndarray) -> bool:
+        """Whether ``p`` differs from the solver's parameters in an entry the model uses (the
+        others, e.g. d_gw of a model that sees only d_gw_dot, are not worth 2 (N + 1) C calls)."""
+        used = self._p_used
+        return not np.array_equal(p[used], self._p_last[used])
+
     def _sanitise_params(self, t: float, p: np.ndarray) -> np.ndarray:
         """p as a finite (2,) array; non-finite entries replaced by the last good ones (logged)."""
         p = np.asarray(p, dtype=float).reshape(2)

@@ -87,7 +87,7 @@ class RtiController(NmpcController):
         io.X_init[:] = self._shifted(self._X_plan, age)
         io.U_init[:] = self._shifted(self._U_plan, age)
         io.write_guess()
-        if not np.array_equal(self._p_pred, self._p_last):
+        if self._params_changed(self._p_pred):
             io.set_params(self._p_pred)
             self._p_last[:] = self._p_pred
         self._set_phase("rti_phase", 1)
