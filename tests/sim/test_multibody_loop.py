@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 from maglev.config import load_params
-from maglev.sim.multibody_control import LocalBank
+from maglev.sim.multibody_control import LocalBank, ProcessBank
 from maglev.sim.multibody_scenarios import run_multibody_controller
 
 pytestmark = pytest.mark.acados
@@ -41,6 +41,26 @@ def test_instances_of_one_solver_keep_their_own_memory(params):
     # same answers whether the other instance solved a different problem in between or not
     np.testing.assert_allclose(np.array(together).T, np.array(alone), rtol=0, atol=1e-9)
     assert together[0][0] != together[0][1]
+
+
+def test_rti_workers_preparing_after_the_reply_give_the_same_voltages(params):
+    # a worker prepares the next sample while the plant integrates; in process, step() prepares
+    # first: both must see the same information, so the voltages agree to rounding
+    names = ["C2M-RTI", "C1M-RTI"]
+    local = LocalBank(params, names, "multibody-study")
+    rng = np.random.default_rng(3)
+    rest = np.array([0.0, local.controllers[0].spec.model.x_nom[1], 0.0, 0.0, 0.0])  # dz2_nom
+    meas = [rest + [2e-5, 0.0, 0.0, 0.0, 0.0] + rng.normal(0, 2e-6, (2, 5)) for _ in range(6)]
+    p = np.zeros((2, 2))
+    expected = [local.step(0.001 * k, m, p)[0] for k, m in enumerate(meas)]
+    bank = ProcessBank(params, names, "multibody-study", n_workers=1)
+    try:
+        got = [bank.step(0.001 * k, m, p)[0] for k, m in enumerate(meas)]
+    finally:
+        bank.close()
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9)
+    U = np.array(expected)
+    assert np.all(np.abs(U) < 439.0) and np.ptp(U[:, 0]) > 1.0  # inside the bounds and moving
 
 
 def _interrupt_at(samples: int):

@@ -11,8 +11,10 @@ unit's measurements:
 ``LocalBank`` runs the controllers one after another in this process. ``ProcessBank`` splits the
 units over ``n_workers`` processes (spawned, each owning a ``LocalBank``), sends each its block of
 measurements per sample through a pipe and gathers the voltages: the solves of one sample are
-independent, so they run in parallel; the plant waits meanwhile. Workers ignore SIGINT so Ctrl-C
-reaches only the main process, which then shuts them down.
+independent, so they run in parallel; the plant waits meanwhile. Real-time-iteration units
+(``*-RTI``) run their preparation phase right after the voltages are sent, in parallel with the
+plant integration, so only the feedback phase is between measurement and voltage. Workers
+ignore SIGINT so Ctrl-C reaches only the main process, which then shuts them down.
 """
 
 from __future__ import annotations
@@ -70,6 +72,7 @@ class LocalBank:
                       for c in self.controllers]
         self.I_nom = np.array([c.spec.model.I_nom for c in self.controllers])
         self.U_nom = np.array([c.U_nom for c in self.controllers])
+        self._preparing = [c for c in self.controllers if hasattr(c, "prepare")]
 
     def configs(self, weights: str) -> list[dict]:
         """Per-unit controller configuration (JSON-serialisable)."""
@@ -91,6 +94,13 @@ class LocalBank:
             stats[i] = (st["status"], st["sqp_iter"], st["time_tot"], st["wall"],
                         float(st["fallback"]))
         return U, stats
+
+    def prepare(self) -> None:
+        """Preparation phase of every real-time-iteration controller for the next sample (the
+        others have none). A worker calls it right after sending the voltages, so it overlaps
+        the plant integration; results are the same as letting ``step`` prepare first."""
+        for c in self._preparing:
+            c.prepare()
 
     def close(self) -> None:
         """Nothing to release (kept for the bank interface)."""
@@ -120,6 +130,7 @@ def _worker(conn, params: ParameterSet, names: list[str], weights: str,  # noqa:
         p = a[1 + 5 * n:].reshape(n, 2)
         U, stats = bank.step(float(a[0]), meas, p)
         conn.send_bytes(np.concatenate([U, stats.ravel()]).tobytes())
+        bank.prepare()  # off the critical path: the main process integrates the plant meanwhile
     conn.close()
 
 

@@ -22,6 +22,7 @@ from maglev.control.nmpc.fallback import FailureLog
 from maglev.control.nmpc.ocp import OcpSpec
 from maglev.control.nmpc.solver_io import SolverIO
 
+
 def used_parameters(model) -> np.ndarray:  # noqa: ANN001
     """Mask (n_p,) of the parameters that the model's dynamics or outputs depend on."""
     out = ca.vertcat(model.f_expl, model.y)
