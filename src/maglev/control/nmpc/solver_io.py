@@ -1,17 +1,20 @@
 """Thin, fast access to a generated acados solver: the per-step calls without per-call overhead.
 
-This acados_template version has no flat (all-stages) setter or getter, so a warm start, the
-parameters and the solution are moved stage by stage. ``SolverIO`` does that with the C functions
-of the solver library bound once (argument types fixed, buffers preallocated, field names
-pre-encoded), which costs well under a microsecond per stage instead of the tens of microseconds of
-``AcadosOcpSolver.set``/``get`` (see ``benchmarks/README.md`` for the measurement).
+This acados_template version has no flat (all-stages) setter or getter. ``SolverIO`` binds the C
+functions of the solver library once (argument types fixed, buffers preallocated, field names
+pre-encoded) and moves a warm start, the parameters and the solution through the all-stages loops
+of ``flat_io`` (one ctypes call each); without a C compiler it falls back to one call per stage,
+well under a microsecond each instead of the tens of microseconds of ``AcadosOcpSolver.set``/``get``
+(see ``benchmarks/README.md`` for the measurements).
 """
 
 from __future__ import annotations
 
-from ctypes import c_char_p, c_int, c_void_p
+from ctypes import c_char_p, c_int, c_void_p, cast
 
 import numpy as np
+
+from maglev.control.nmpc.flat_io import load_flat_io
 
 _X, _U, _LBX, _UBX = b"x", b"u", b"lbx", b"ubx"
 
@@ -74,6 +77,10 @@ class SolverIO:
         self._addr_xi = [self.X_init.ctypes.data + k * nx * 8 for k in range(N + 1)]
         self._addr_ui = [self.U_init.ctypes.data + k * nu * 8 for k in range(N)]
         self._addr_p = [self.P.ctypes.data + k * n_p * 8 for k in range(N + 1)]
+        self._flat = load_flat_io()
+        if self._flat is not None:
+            self._ptr = {key: cast(fn, c_void_p).value for key, fn in
+                         (("get", self._out_get), ("set", self._out_set), ("p", self._upd_p))}
 
     def set_x0(self, x0: np.ndarray) -> None:
         """Initial-state constraint x_0 = ``x0`` (shape (nx,))."""
@@ -85,12 +92,21 @@ class SolverIO:
     def set_params(self, P: np.ndarray) -> None:
         """Parameters of every stage, ``P`` of shape (N + 1, n_p) or (n_p,) for all stages alike."""
         self.P[:] = P
+        if self._flat is not None:
+            self._flat.maglev_params_all(self._ptr["p"], self._capsule, self.N, self.n_p,
+                                         self.P.ctypes.data)
+            return
         upd, cap, n_p = self._upd_p, self._capsule, self.n_p
         for k, a in enumerate(self._addr_p):
             upd(cap, k, a, n_p)
 
     def write_guess(self) -> None:
         """Copy ``X_init``/``U_init`` into the solver's iterate."""
+        if self._flat is not None:
+            self._flat.maglev_set_all(self._ptr["set"], self._cfg, self._dims, self._out, self.N,
+                                      self.nx, self.nu, self.X_init.ctypes.data,
+                                      self.U_init.ctypes.data)
+            return
         put, cfg, dims, out = self._out_set, self._cfg, self._dims, self._out
         for k, a in enumerate(self._addr_xi):
             put(cfg, dims, out, k, _X, a)
@@ -99,6 +115,10 @@ class SolverIO:
 
     def read_solution(self) -> None:
         """Copy the solver's iterate into ``X``/``U``."""
+        if self._flat is not None:
+            self._flat.maglev_get_all(self._ptr["get"], self._cfg, self._dims, self._out, self.N,
+                                      self.nx, self.nu, self.X.ctypes.data, self.U.ctypes.data)
+            return
         get, cfg, dims, out = self._out_get, self._cfg, self._dims, self._out
         for k, a in enumerate(self._addr_x):
             get(cfg, dims, out, k, _X, a)

@@ -1,0 +1,61 @@
+"""The all-stages C loops of ``flat_io`` move exactly what the per-stage calls move."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from maglev.control.nmpc.flat_io import load_flat_io
+from maglev.control.nmpc.solver_io import SolverIO
+
+pytestmark = pytest.mark.acados
+
+
+@pytest.fixture
+def io(c2m):
+    if load_flat_io() is None:
+        pytest.skip("no C compiler: SolverIO uses its per-stage fallback only")
+    c2m.reset()
+    return SolverIO(c2m.solver, c2m.nx, 1, 2)
+
+
+def _per_stage(io: SolverIO) -> SolverIO:
+    slow = SolverIO(io.solver, io.nx, io.nu, io.n_p)
+    slow._flat = None  # the per-stage fallback, as without a compiler
+    return slow
+
+
+def test_flat_write_then_per_stage_read_round_trips(io):
+    rng = np.random.default_rng(0)
+    io.X_init[:] = rng.normal(size=io.X_init.shape)
+    io.U_init[:] = rng.normal(size=io.U_init.shape)
+    io.write_guess()
+    slow = _per_stage(io)
+    slow.read_solution()
+    assert np.array_equal(slow.X, io.X_init) and np.array_equal(slow.U, io.U_init)
+
+
+def test_per_stage_write_then_flat_read_round_trips(io):
+    rng = np.random.default_rng(1)
+    slow = _per_stage(io)
+    slow.X_init[:] = rng.normal(size=slow.X_init.shape)
+    slow.U_init[:] = rng.normal(size=slow.U_init.shape)
+    slow.write_guess()
+    io.read_solution()
+    assert np.array_equal(io.X, slow.X_init) and np.array_equal(io.U, slow.U_init)
+
+
+def test_flat_parameters_reach_every_stage(io, c2m):
+    # a guideway rate changes the solution exactly as the per-stage update does
+    x0 = c2m.spec.model.x_nom.copy()
+    solutions = []
+    for flat in (True, False):
+        one = io if flat else _per_stage(io)
+        io.reset()
+        one.set_params(np.array([0.0, 0.05]))
+        one.set_x0(x0)
+        one.solve()
+        one.read_solution()
+        solutions.append(one.U.copy())
+    np.testing.assert_array_equal(solutions[0], solutions[1])
+    assert np.abs(solutions[0]).max() > 1e-3  # the rate moved the plan away from rest
