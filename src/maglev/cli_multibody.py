@@ -52,15 +52,19 @@ def register(reproduce_app: typer.Typer) -> None:
     @reproduce_app.command("multibody")
     def reproduce_multibody(
         duration: float | None = typer.Option(None, help="simulated time [s] (default: parameter set)"),
-        controllers: str = typer.Option("C1M,C2M", help="comma-separated controller presets"),
+        controllers: str = typer.Option(
+            "C1M-RTI,C2M-RTI", help="comma-separated controller presets (default: the paper's C1M "
+                                   "and C2M as real-time iterations, ~6x cheaper than SQP for "
+                                   "48 units; C1M,C2M for SQP to convergence)"),
         out: Path = typer.Option(Path("results/multibody"), help="output folder"),
         params_file: Path | None = typer.Option(None, "--params", help="parameter file (TOML)"),
         seed: int | None = typer.Option(None, help="seed (recorded; this ride has no random profile)"),
         workers: int = typer.Option(2, help="controller worker processes (0: in this process)"),
         magnet_eval: str = typer.Option(
-            "analytic", help="controller magnet evaluation (analytic | surrogate | bspline | "
-                             "linear | params = as in the parameter file); analytic is ~40x "
-                             "cheaper per solve than surrogate, which 48 units x 30 s need"),
+            "params", help="controller magnet evaluation (params = as in the parameter file, "
+                           "circuit by default | analytic | circuit | bspline | linear | "
+                           "surrogate); analytic (ideal magnet matched at nominal) is ~1.5x "
+                           "cheaper per 48-unit sample than circuit but 6-10 % off"),
     ) -> None:
         """The paper's multibody study (Figs. 7, 8): 48 units, flexible girders, C1M vs C2M."""
         from maglev.analysis.multibody_report import write_multibody_report
@@ -79,12 +83,12 @@ def register(reproduce_app: typer.Typer) -> None:
     @reproduce_app.command("validation")
     def reproduce_validation(
         duration: float | None = typer.Option(None, help="simulated time [s] (default: parameter set)"),
-        controllers: str = typer.Option("C1M", help="controller preset (the first one is used)"),
+        controllers: str = typer.Option("C1M-RTI", help="controller preset (the first one is used)"),
         out: Path = typer.Option(Path("results/validation"), help="output folder"),
         params_file: Path | None = typer.Option(None, "--params", help="parameter file (TOML)"),
         seed: int | None = typer.Option(None, help="seed of the stochastic irregularity"),
         workers: int = typer.Option(2, help="controller worker processes (0: in this process)"),
-        magnet_eval: str = typer.Option("analytic", help="as for `reproduce multibody`"),
+        magnet_eval: str = typer.Option("params", help="as for `reproduce multibody`"),
     ) -> None:
         """Model validation (Fig. 4): the same stochastic ride on the multibody and two-mass
         models; car-body spectra and their peaks near f0."""
@@ -105,6 +109,8 @@ def register(reproduce_app: typer.Typer) -> None:
         if not outcome.complete:
             notes.append(f"two-mass run stopped early ({outcome.reason})")
         doc = write_validation_report(ds_mb, ds_tm, out, notes=notes)
-        console.print(f"peak near f0: multibody {doc['peak_hz_multibody']:.3f} Hz, two-mass "
-                      f"{doc['peak_hz_two_mass']:.3f} Hz")
+        peaks = {k: "none (run incomplete)" if doc[k] is None else f"{doc[k]:.3f} Hz"
+                 for k in ("peak_hz_multibody", "peak_hz_two_mass")}
+        console.print(f"peak near f0: multibody {peaks['peak_hz_multibody']}, two-mass "
+                      f"{peaks['peak_hz_two_mass']}")
         console.print(f"[green]report:[/green] {out / 'report.html'}")
