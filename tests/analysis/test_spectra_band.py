@@ -36,6 +36,17 @@ def test_band_rms_of_a_sum_of_sines():
     assert band_rms(x, fs, 0.0, 500.0) == pytest.approx(np.sqrt(np.mean(x**2)), rel=1e-9)
 
 
+def test_band_rms_does_not_leak_a_strong_line_from_outside_the_band():
+    # the multibody ride's girder line (6.73 Hz, not a whole number of cycles in 29.5 s) next to
+    # the 1-5 Hz band: the rectangular periodogram leaks 3.4 % of its amplitude into the band
+    fs = 1000.0
+    t = np.arange(29500) / fs
+    line = np.sin(2 * np.pi * 6.7291 * t)
+    weak = 1e-3 * np.sin(2 * np.pi * 2.0 * t)
+    assert band_rms(line, fs, 1.0, 5.0) < 1e-4
+    assert band_rms(line + weak, fs, 1.0, 5.0) == pytest.approx(1e-3 / np.sqrt(2), rel=0.02)
+
+
 def test_bad_input_is_named():
     with pytest.raises(ValueError, match="NaN"):
         psd(np.array([0.0, np.nan, 1.0]), 1000.0)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from maglev.control import build_controller
-from maglev.control.bench_realtime import band_rms, bench_realtime, write_outputs
+from maglev.control.bench_realtime import bench_realtime, write_outputs
 from maglev.control.nmpc.rti import RtiController
 from maglev.control.testbed import run_loop, sine_guideway
 
@@ -66,15 +66,6 @@ def test_rti_first_input_converges_to_the_sqp_solution(rti, sqp, params):
     # 1e-3 V: 1e-5 of the 440 V range; SQP itself stops at nlp_tol on the scaled cost
     assert abs(U - U_ref) < 1e-3
     assert rti.last_stats["status"] == 0
-
-
-def test_band_rms_of_a_sine_is_its_rms_inside_the_band():
-    dt = 1e-3
-    t = np.arange(20000) * dt
-    x = 0.3 * np.sin(2 * np.pi * 1.0 * t) + 0.2 * np.sin(2 * np.pi * 7.0 * t)
-    # exact bins (20 s record): Parseval gives the sine's RMS a / sqrt(2) to rounding
-    assert band_rms(x, dt, 0.5, 2.0) == pytest.approx(0.3 / np.sqrt(2), rel=1e-9)
-    assert band_rms(x, dt, 0.0, 500.0) == pytest.approx(np.sqrt(0.3**2 + 0.2**2) / np.sqrt(2), rel=1e-9)
 
 
 def test_bench_realtime_writes_valid_json_with_tiny_settings(params, tmp_path, rti):

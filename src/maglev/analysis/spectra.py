@@ -10,15 +10,16 @@ Choices (stated once):
   ``amplitude_spectrum`` uses a flat-top window, so a sinusoid reads its amplitude within 0.1 %
   wherever it falls between bins (at the price of a main lobe ~4 bins wide).
 * 50 % overlap, mean removed per segment (``detrend="constant"``), one-sided.
-* ``band_rms`` integrates the one-sided periodogram of the whole record (rectangular window,
-  resolution 1/T) over ``[f_lo, f_hi]``: by Parseval it is the RMS of the record's content in the
-  band (exact for components that complete whole cycles in the record).
+* ``band_rms`` (defined in ``maglev.band_rms`` so that the benchmarks below ``analysis`` use
+  the same one): a Hann-windowed periodogram of the whole record summed over the band.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from scipy import signal as sps
+
+from maglev.band_rms import band_rms
 
 DEFAULT_RESOLUTION_HZ = 0.1
 
@@ -94,34 +95,3 @@ def amplitude_spectrum(signal: np.ndarray, fs: float, *,
     f, p = sps.welch(x, fs=fs, window="flattop", nperseg=_nperseg(x.size, fs, resolution_hz),
                      detrend="constant", scaling="spectrum")
     return f, np.sqrt(2.0 * p)
-
-
-def band_rms(signal: np.ndarray, fs: float, f_lo: float, f_hi: float) -> float:
-    """RMS of the record's content between ``f_lo`` and ``f_hi`` [Hz] (inclusive).
-
-    Parameters
-    ----------
-    signal : array_like, shape (n,)
-        Samples in unit ``X``.
-    fs : float
-        Sampling rate [Hz].
-    f_lo, f_hi : float
-        Band edges [Hz], ``0 <= f_lo < f_hi``.
-
-    Returns
-    -------
-    float
-        Band RMS [X].
-    """
-    x = _check(signal, fs)
-    if not 0.0 <= f_lo < f_hi:
-        raise ValueError(f"need 0 <= f_lo < f_hi, got {f_lo!r}, {f_hi!r}")
-    n = x.size
-    X = np.fft.rfft(x)
-    f = np.fft.rfftfreq(n, 1.0 / fs)
-    power = np.abs(X) ** 2 / n**2
-    power[1:] *= 2.0  # one-sided
-    if n % 2 == 0:
-        power[-1] /= 2.0  # the Nyquist bin has no mirror
-    band = (f >= f_lo) & (f <= f_hi)
-    return float(np.sqrt(power[band].sum()))

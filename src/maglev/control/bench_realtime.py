@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from maglev.band_rms import band_rms
 from maglev.config import ParameterSet
 from maglev.control.nmpc import build_controller
 
@@ -42,21 +43,6 @@ def summary_ms(values_s: np.ndarray) -> dict[str, float]:
             "max": float(ms.max())}
 
 
-def band_rms(signal: np.ndarray, dt: float, f_lo: float, f_hi: float) -> float:
-    """RMS of the part of ``signal`` (sampled every ``dt`` [s], mean removed) between ``f_lo`` and
-    ``f_hi`` [Hz], by Parseval on the FFT (same unit as the signal)."""
-    x = np.asarray(signal, float) - np.mean(signal)
-    n = x.size
-    X = np.fft.rfft(x)
-    f = np.fft.rfftfreq(n, dt)
-    power = np.abs(X) ** 2 / n**2  # one-sided: all bins sum to mean(x^2)
-    power[1:] *= 2.0
-    if n % 2 == 0:
-        power[-1] /= 2.0  # the Nyquist bin has no mirror
-    sel = (f >= f_lo) & (f <= f_hi)
-    return float(np.sqrt(power[sel].sum()))
-
-
 def comfort_metrics(z2ddot: np.ndarray, gap_error: np.ndarray, dt: float, skip: float = 0.5
                     ) -> dict[str, float]:
     """Car-body acceleration (RMS, max |.|, 0.5-2 Hz band RMS) [m/s^2] and gap error (RMS, max |.|)
@@ -64,7 +50,7 @@ def comfort_metrics(z2ddot: np.ndarray, gap_error: np.ndarray, dt: float, skip: 
     k = min(int(round(skip / dt)), max(len(z2ddot) - 2, 0))
     a, e = np.asarray(z2ddot, float)[k:], np.asarray(gap_error, float)[k:]
     return {"z2ddot_rms": float(np.sqrt(np.mean(a**2))), "z2ddot_max": float(np.abs(a).max()),
-            "z2ddot_band_0p5_2hz_rms": band_rms(a, dt, 0.5, 2.0),
+            "z2ddot_band_0p5_2hz_rms": band_rms(a, 1.0 / dt, 0.5, 2.0),
             "gap_error_rms": float(np.sqrt(np.mean(e**2))), "gap_error_max": float(np.abs(e).max())}
 
 
