@@ -24,25 +24,35 @@ from maglev.analysis.report import _CSS, _check, _fmt, _img, _json_safe, _table
 __all__ = ["check_multibody_findings", "write_multibody_report", "write_validation_report"]
 
 
+def _pair(controllers: dict, base: str) -> str | None:
+    """The run of the paper's controller ``base`` (``C1M``/``C2M``): itself, else its real-time
+    iteration form (``C1M-RTI``/``C2M-RTI``), else None."""
+    for name in (base, f"{base}-RTI"):
+        if name in controllers:
+            return name
+    return None
+
+
 def check_multibody_findings(summary: dict) -> list[dict]:
     """The paper's multibody findings (Figs. 7, 8) checked against a summary."""
     c = summary["controllers"]
     out = []
-    if "C1M" in c and "C2M" in c:
-        secs = list(c["C1M"]["sections"])
+    one, two = _pair(c, "C1M"), _pair(c, "C2M")
+    if one and two:
+        secs = list(c[one]["sections"])
         key = "z2ddot_band_1_5hz_rms"
-        better = [s for s in secs if c["C2M"]["sections"][s][key] < c["C1M"]["sections"][s][key]]
-        det = "; ".join(f"{s}: C2M {c['C2M']['sections'][s][key]:.4g} vs C1M "
-                        f"{c['C1M']['sections'][s][key]:.4g} m/s^2" for s in secs)
+        better = [s for s in secs if c[two]["sections"][s][key] < c[one]["sections"][s][key]]
+        det = "; ".join(f"{s}: {two} {c[two]['sections'][s][key]:.4g} vs {one} "
+                        f"{c[one]['sections'][s][key]:.4g} m/s^2" for s in secs)
         out.append(_check("C2M reduces the 1-5 Hz car-body acceleration in all three sections",
                           len(better) == len(secs), det))
-        r1, r2 = np.array(c["C1M"]["gap_rmse"]), np.array(c["C2M"]["gap_rmse"])
+        r1, r2 = np.array(c[one]["gap_rmse"]), np.array(c[two]["gap_rmse"])
         n_better = int(np.sum(r2 < r1))
         out.append(_check("C2M gives a smaller gap RMSE for most magnets", n_better > r1.size / 2,
-                          f"{n_better} of {r1.size} magnets smaller with C2M; mean RMSE C2M "
-                          f"{r2.mean() * 1e3:.4g} mm, C1M {r1.mean() * 1e3:.4g} mm"))
+                          f"{n_better} of {r1.size} magnets smaller with {two}; mean RMSE {two} "
+                          f"{r2.mean() * 1e3:.4g} mm, {one} {r1.mean() * 1e3:.4g} mm"))
     else:
-        out.append(_check("C2M vs C1M", None, "needs C1M and C2M"))
+        out.append(_check("C2M vs C1M", None, "needs C1M and C2M (or their -RTI forms)"))
     ok = all(0.005 <= v["gap_min"] and v["gap_max"] <= 0.015 for v in c.values())
     out.append(_check("all 48 units stay levitated (every gap within [5, 15] mm)", ok,
                       "; ".join(f"{k}: {v['gap_min'] * 1e3:.3f} .. {v['gap_max'] * 1e3:.3f} mm"
