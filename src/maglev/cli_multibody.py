@@ -83,7 +83,10 @@ def register(reproduce_app: typer.Typer) -> None:
     @reproduce_app.command("validation")
     def reproduce_validation(
         duration: float | None = typer.Option(None, help="simulated time [s] (default: parameter set)"),
-        controllers: str = typer.Option("C1M-RTI", help="controller preset (the first one is used)"),
+        controllers: str = typer.Option(
+            "C2M-RTI", help="controller preset (the first one is used); C2M-RTI because C1M "
+                            "with the multibody-study weights saturates the 440 V chopper on "
+                            "this ride and loses a magnet (docs/multibody.md)"),
         out: Path = typer.Option(Path("results/validation"), help="output folder"),
         params_file: Path | None = typer.Option(None, "--params", help="parameter file (TOML)"),
         seed: int | None = typer.Option(None, help="seed of the stochastic irregularity"),
