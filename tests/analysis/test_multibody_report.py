@@ -69,6 +69,21 @@ def test_multibody_report_checks_the_paper_findings(tmp_path):
     assert page.count("data:image/png;base64,") == 2  # self-contained
 
 
+def test_findings_compare_the_real_time_iteration_forms_too():
+    from maglev.analysis.multibody_report import check_multibody_findings
+
+    secs = {s: {"z2ddot_band_1_5hz_rms": v} for s, v in (("front", 1.0), ("middle", 1.0),
+                                                         ("rear", 1.0))}
+    worse = {s: {"z2ddot_band_1_5hz_rms": 2.0} for s in secs}
+    extra = {"gap_min": 0.009, "gap_max": 0.011, "solver_failures": 0, "n_samples": 10,
+             "complete": True}
+    summary = {"controllers": {"C1M-RTI": {"sections": secs, "gap_rmse": [1.0] * 48, **extra},
+                               "C2M-RTI": {"sections": worse, "gap_rmse": [0.5] * 48, **extra}}}
+    status = {f["claim"]: f["status"] for f in check_multibody_findings(summary)}
+    assert status["C2M reduces the 1-5 Hz car-body acceleration in all three sections"] == "fail"
+    assert status["C2M gives a smaller gap RMSE for most magnets"] == "pass"
+
+
 def test_validation_summary_reports_both_peaks(tmp_path):
     mb = _multibody("C1M", 0.02, np.full(48, 1e-4))
     t = mb["time"].values

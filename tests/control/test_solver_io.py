@@ -59,3 +59,19 @@ def test_flat_parameters_reach_every_stage(io, c2m):
         solutions.append(one.U.copy())
     np.testing.assert_array_equal(solutions[0], solutions[1])
     assert np.abs(solutions[0]).max() > 1e-3  # the rate moved the plan away from rest
+
+
+def test_models_use_only_the_guideway_rate_and_d_gw_alone_is_not_resent(c2m, monkeypatch):
+    from maglev.control.nmpc.controller import used_parameters
+
+    assert used_parameters(c2m.spec.model).tolist() == [False, True]
+    c2m.reset()
+    calls = []
+    original = c2m.io.set_params
+    monkeypatch.setattr(c2m.io, "set_params", lambda P: (calls.append(1), original(P)))
+    x = c2m.spec.model.x_nom
+    for k, d_gw in enumerate((0.0, 1e-3, 2e-3)):
+        c2m.step(1e-3 * k, x, np.array([d_gw, 0.0]))
+    assert len(calls) == 1  # the first step sends p; changes of d_gw alone do not
+    c2m.step(3e-3, x, np.array([2e-3, 0.01]))
+    assert len(calls) == 2  # a change of the rate does
