@@ -3,10 +3,11 @@
 The reluctance network of ``maglev.magnet.circuit`` has one unknown per cell, the gap flux phi,
 and one residual r(phi) = H_c(B_c) l_c + V_m(phi) - N I that is increasing and convex in phi, with
 every term in closed form (the Froehlich B-H curve has an explicit inverse). Newton's method
-started at the upper end of the bracket, phi_0 = N I / (2 R_g) (iron drops neglected), therefore
-decreases monotonically to the root and never leaves the bracket: a fixed number of unrolled
-Newton steps is a smooth, branch-free SX expression of (s, I). psi, psi_I, psi_s and F then follow
-from the converged phi with the same implicit-derivative formulas as ``MagnetCircuit.solve``.
+therefore converges without a safeguard from any positive start (after at most one step it
+descends monotonically to the root), so a fixed number of unrolled Newton steps from a closed-form
+start (``_initial_flux``) is a smooth, branch-free SX expression of (s, I). psi, psi_I, psi_s and
+F then follow from the converged phi with the implicit-derivative formulas of
+``MagnetCircuit.solve``.
 
 Why: the tables as CasADi B-spline interpolants (MX: four 2-D splines and their Jacobians in
 every RK4 stage) make a C2M solve about 1.5x as expensive as this expression, a few hundred
@@ -105,8 +106,9 @@ class SymbolicCircuitMagnet(MagnetModel):
         """Closed-form starting gap flux [Wb] of a lumped network: one iron path of length
         l_c + l_st at the core's flux density B = k phi / A_c (k = 1 + 2 P_l R_g: the leakage
         share), so theta = 2 R_g A_c B(H) / k + (l_c + l_st) H, a quadratic in H with the
-        Froehlich B(H). It overestimates the stator's drop, so it starts at or left of the root;
-        Newton's first step then lands right of it (r is convex) and descends monotonically."""
+        Froehlich B(H). Newton converges from either side of the root on the increasing,
+        convex residual (a first step from the left lands right of it, then it descends
+        monotonically); this start needs 5 steps where the mmf-on-the-gaps start needs 9."""
         c = self.circuit
         k = 1.0 + 2.0 * c.P_l * Rg
         a = 2.0 * Rg * c.A_c / k
