@@ -96,7 +96,7 @@ class NmpcController:
         self._X_plan = np.zeros((self.N + 1, self.nx))
         self._U_plan = np.zeros((self.N, 1))
         self._p_last = np.full(2, np.nan)
-        self._p_used = used_parameters(m)
+        self._p_used_idx = tuple(int(i) for i in np.flatnonzero(used_parameters(m)))
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -144,6 +144,8 @@ class NmpcController:
         return out
 
     def _sanitise(self, t: float, x: np.ndarray) -> np.ndarray:
+        if np.all((x >= self.box_lo) & (x <= self.box_hi)):  # the usual case; NaN fails it
+            return x
         if not np.all(np.isfinite(x)):
             bad = ~np.isfinite(x)
             pred = self._shifted(self._X_plan, self._age)[0]
@@ -207,8 +209,8 @@ class NmpcController:
     def _params_changed(self, p: np.ndarray) -> bool:
         """Whether ``p`` differs from the solver's parameters in an entry the model uses (the
         others, e.g. d_gw of a model that sees only d_gw_dot, are not worth 2 (N + 1) C calls)."""
-        used = self._p_used
-        return not np.array_equal(p[used], self._p_last[used])
+        last = self._p_last
+        return any(p[i] != last[i] for i in self._p_used_idx)
 
     def _sanitise_params(self, t: float, p: np.ndarray) -> np.ndarray:
         """p as a finite (2,) array; non-finite entries replaced by the last good ones (logged)."""

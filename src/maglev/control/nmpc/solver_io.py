@@ -77,6 +77,11 @@ class SolverIO:
         self._addr_xi = [self.X_init.ctypes.data + k * nx * 8 for k in range(N + 1)]
         self._addr_ui = [self.U_init.ctypes.data + k * nu * 8 for k in range(N)]
         self._addr_p = [self.P.ctypes.data + k * n_p * 8 for k in range(N + 1)]
+        # the buffers are never reallocated: their addresses are taken once (``.ctypes`` costs
+        # microseconds per access)
+        self._addr_x0 = self._x0.ctypes.data
+        self._addr_dbl = self._dbl.ctypes.data
+        self._addr_int = self._int.ctypes.data
         self._flat = load_flat_io()
         if self._flat is not None:
             self._ptr = {key: cast(fn, c_void_p).value for key, fn in
@@ -85,7 +90,7 @@ class SolverIO:
     def set_x0(self, x0: np.ndarray) -> None:
         """Initial-state constraint x_0 = ``x0`` (shape (nx,))."""
         self._x0[:] = x0
-        a = self._x0.ctypes.data
+        a = self._addr_x0
         self._con_set(self._cfg, self._dims, self._in, 0, _LBX, a)
         self._con_set(self._cfg, self._dims, self._in, 0, _UBX, a)
 
@@ -94,7 +99,7 @@ class SolverIO:
         self.P[:] = P
         if self._flat is not None:
             self._flat.maglev_params_all(self._ptr["p"], self._capsule, self.N, self.n_p,
-                                         self.P.ctypes.data)
+                                         self._addr_p[0])
             return
         upd, cap, n_p = self._upd_p, self._capsule, self.n_p
         for k, a in enumerate(self._addr_p):
@@ -104,8 +109,7 @@ class SolverIO:
         """Copy ``X_init``/``U_init`` into the solver's iterate."""
         if self._flat is not None:
             self._flat.maglev_set_all(self._ptr["set"], self._cfg, self._dims, self._out, self.N,
-                                      self.nx, self.nu, self.X_init.ctypes.data,
-                                      self.U_init.ctypes.data)
+                                      self.nx, self.nu, self._addr_xi[0], self._addr_ui[0])
             return
         put, cfg, dims, out = self._out_set, self._cfg, self._dims, self._out
         for k, a in enumerate(self._addr_xi):
@@ -117,7 +121,7 @@ class SolverIO:
         """Copy the solver's iterate into ``X``/``U``."""
         if self._flat is not None:
             self._flat.maglev_get_all(self._ptr["get"], self._cfg, self._dims, self._out, self.N,
-                                      self.nx, self.nu, self.X.ctypes.data, self.U.ctypes.data)
+                                      self.nx, self.nu, self._addr_x[0], self._addr_u[0])
             return
         get, cfg, dims, out = self._out_get, self._cfg, self._dims, self._out
         for k, a in enumerate(self._addr_x):
@@ -140,12 +144,12 @@ class SolverIO:
 
     def stat(self, field: bytes) -> float:
         """A double statistic (``b"time_tot"``, ``b"time_qp"``, ``b"time_lin"``, ...) [s]."""
-        self._nlp_get(self._cfg, self._nlp_solver, field, self._dbl.ctypes.data)
+        self._nlp_get(self._cfg, self._nlp_solver, field, self._addr_dbl)
         return float(self._dbl[0])
 
     def sqp_iter(self) -> int:
         """SQP iterations of the last solve."""
         self._int[:] = 0
-        self._nlp_get(self._cfg, self._nlp_solver, b"sqp_iter", self._int.ctypes.data)
+        self._nlp_get(self._cfg, self._nlp_solver, b"sqp_iter", self._addr_int)
         return int(self._int[0])
 
