@@ -50,6 +50,15 @@ def test_findings_fail_when_the_data_say_so(study):
     assert [f["status"] for f in check_findings(s2)][:3] == ["n/a", "n/a", "n/a"]
 
 
+def test_c2ml_nu_stands_in_for_c2ml_in_the_findings(study):
+    from maglev.analysis import study_summary
+    nu = study[2].copy()
+    nu.attrs["controller"] = "C2ML-NU"
+    findings = check_findings(study_summary([study[0], study[1], nu]))
+    assert [f["status"] for f in findings] == ["pass"] * 5  # as with C2ML itself
+    assert "C2ML-NU" in findings[1]["detail"]  # the report says which run stood in
+
+
 def test_gap_outside_bounds_fails_stability_check(study):
     from maglev.analysis import study_summary
     ds = study[0].copy(deep=True)

@@ -19,25 +19,16 @@ from maglev.analysis.multibody_plots import (
     plot_section_spectra,
     plot_validation_spectrum,
 )
-from maglev.analysis.report import _CSS, _check, _fmt, _img, _json_safe, _table
+from maglev.analysis.report import _CSS, _check, _fmt, _img, _json_safe, _table, paper_run
 
 __all__ = ["check_multibody_findings", "write_multibody_report", "write_validation_report"]
-
-
-def _pair(controllers: dict, base: str) -> str | None:
-    """The run of the paper's controller ``base`` (``C1M``/``C2M``): itself, else its real-time
-    iteration form (``C1M-RTI``/``C2M-RTI``), else None."""
-    for name in (base, f"{base}-RTI"):
-        if name in controllers:
-            return name
-    return None
 
 
 def check_multibody_findings(summary: dict) -> list[dict]:
     """The paper's multibody findings (Figs. 7, 8) checked against a summary."""
     c = summary["controllers"]
     out = []
-    one, two = _pair(c, "C1M"), _pair(c, "C2M")
+    one, two = paper_run(c, "C1M"), paper_run(c, "C2M")
     if one and two:
         secs = list(c[one]["sections"])
         key = "z2ddot_band_1_5hz_rms"

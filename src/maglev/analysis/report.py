@@ -39,6 +39,19 @@ def _check(claim: str, ok: bool | None, detail: str) -> dict:
             "detail": detail}
 
 
+STAND_INS = {"C1M": ("C1M", "C1M-RTI"), "C2M": ("C2M", "C2M-RTI"),
+             "C2ML": ("C2ML", "C2ML-NU", "C2ML-NU-RTI")}
+"""Runs that stand in for a paper controller in the findings, first choice first: its real-time
+iteration form (within ~1.5 % of SQP, ``benchmarks/README.md``) and, for C2ML, the non-uniform
+500 ms horizon (within ~2 % of uniform C2ML)."""
+
+
+def paper_run(controllers: dict, base: str) -> str | None:
+    """The run (a key of ``controllers``) that represents the paper's controller ``base``:
+    itself, else the first stand-in of ``STAND_INS`` present, else None."""
+    return next((name for name in STAND_INS[base] if name in controllers), None)
+
+
 def check_findings(summary: dict) -> list[dict]:
     """The paper's two-mass findings checked against a study summary.
 
@@ -51,27 +64,28 @@ def check_findings(summary: dict) -> list[dict]:
     c = summary["controllers"]
     out = []
     band = "z2ddot_band_0p5_2hz_rms"
-    if all(k in c for k in ("C1M", "C2M", "C2ML")):
-        ok = all(c[k][m] < c["C1M"][m] for k in ("C2M", "C2ML") for m in ("z2ddot_max", "z2ddot_rms"))
+    one, two, long_ = (paper_run(c, k) for k in ("C1M", "C2M", "C2ML"))
+    if one and two and long_:
+        ok = all(c[k][m] < c[one][m] for k in (two, long_) for m in ("z2ddot_max", "z2ddot_rms"))
         det = "; ".join(f"{k}: max {c[k]['z2ddot_max']:.4g}, RMS {c[k]['z2ddot_rms']:.4g} m/s^2"
-                        for k in ("C1M", "C2M", "C2ML"))
+                        for k in (one, two, long_))
         out.append(_check("C2M and C2ML give lower car-body acceleration than C1M (max and RMS)",
                           ok, det))
     else:
         out.append(_check("C2M and C2ML give lower car-body acceleration than C1M (max and RMS)",
-                          None, "needs C1M, C2M and C2ML"))
-    if "C2M" in c and "C2ML" in c:
+                          None, "needs C1M, C2M and C2ML (or their stand-ins)"))
+    if two and long_:
         out.append(_check(f"C2ML is better than C2M around f0 ({COMFORT_BAND_HZ[0]:g}-"
                           f"{COMFORT_BAND_HZ[1]:g} Hz band RMS of z2ddot)",
-                          c["C2ML"][band] < c["C2M"][band],
-                          f"C2ML {c['C2ML'][band]:.4g}, C2M {c['C2M'][band]:.4g} m/s^2"))
+                          c[long_][band] < c[two][band],
+                          f"{long_} {c[long_][band]:.4g}, {two} {c[two][band]:.4g} m/s^2"))
     else:
         out.append(_check("C2ML is better than C2M around f0", None, "needs C2M and C2ML"))
-    others = [k for k in ("C2M", "C2ML") if k in c]
-    if "C1M" in c and others:
-        ok = all(c["C1M"]["gap_error_rms"] < c[k]["gap_error_rms"] for k in others)
+    others = [k for k in (two, long_) if k]
+    if one and others:
+        ok = all(c[one]["gap_error_rms"] < c[k]["gap_error_rms"] for k in others)
         det = "; ".join(f"{k}: RMS {c[k]['gap_error_rms'] * 1e3:.4g} mm, max "
-                        f"{c[k]['gap_error_max'] * 1e3:.4g} mm" for k in ["C1M", *others])
+                        f"{c[k]['gap_error_max'] * 1e3:.4g} mm" for k in [one, *others])
         out.append(_check("C1M has (slightly) smaller air-gap deviations (gap error RMS)", ok, det))
     else:
         out.append(_check("C1M has smaller air-gap deviations", None, "needs C1M and C2M/C2ML"))
