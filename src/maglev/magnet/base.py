@@ -13,7 +13,9 @@ Sign convention: F > 0 is attraction towards the guideway (it lifts the magnet, 
 
 from __future__ import annotations
 
+import functools
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Any
 
 import casadi as ca
@@ -26,6 +28,21 @@ MU0 = 4e-7 * np.pi
 def is_symbolic(*args: Any) -> bool:
     """True if any argument is a CasADi symbol/expression (SX, MX or DM)."""
     return any(isinstance(a, ca.SX | ca.MX | ca.DM) for a in args)
+
+
+def cached_per_point(method: Callable[[Any, float, float], float]) -> Callable[[Any, float, float], float]:
+    """Cache a ``(self, s, load) -> float`` method per instance and (s, load) (used for
+    ``nominal_current``, whose root solve is repeated by every model and controller built)."""
+
+    @functools.wraps(method)
+    def cached(self: Any, s: float, load: float) -> float:
+        cache = self.__dict__.setdefault(f"_{method.__name__}_cache", {})
+        key = (float(s), float(load))
+        if key not in cache:
+            cache[key] = method(self, s, load)
+        return cache[key]
+
+    return cached
 
 
 class MagnetModel(ABC):

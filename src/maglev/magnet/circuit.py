@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from maglev.config import MagnetParams
-from maglev.magnet.base import MU0, MagnetModel, is_symbolic
+from maglev.magnet.base import MU0, MagnetModel, cached_per_point, is_symbolic
 from maglev.magnet.bh import differential_reluctivity, field_strength
 
 _MAX_ITER = 200
@@ -111,7 +111,6 @@ class MagnetCircuit(MagnetModel):
         self.P_l = float(magnet.leakage_permeance)
         self.L_sigma = float(magnet.coil_leakage_inductance)
         self.Js, self.Ha = float(magnet.iron_Js), float(magnet.iron_Ha)
-        self._i_nom_cache: dict[tuple[float, float], float] = {}
 
     # ----------------------------------------------------------------------------- geometry
     def effective_area(self, s: np.ndarray) -> np.ndarray:
@@ -230,9 +229,7 @@ class MagnetCircuit(MagnetModel):
     def dpsi_ds(self, s: Any, I: Any) -> Any:
         return self.solve(s, I).psi_s
 
+    @cached_per_point
     def nominal_current(self, s: float, load: float) -> float:
         """Current [A] carrying ``load`` [N] at gap ``s`` [m]; cached per (s, load)."""
-        key = (float(s), float(load))
-        if key not in self._i_nom_cache:
-            self._i_nom_cache[key] = super().nominal_current(s, load)
-        return self._i_nom_cache[key]
+        return super().nominal_current(s, load)

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from maglev.config import MagnetParams
-from maglev.magnet.base import MU0, MagnetModel, is_symbolic
+from maglev.magnet.base import MU0, MagnetModel, cached_per_point, is_symbolic
 from maglev.magnet.circuit import MagnetCircuit
 
 N_NEWTON = 5
@@ -69,7 +69,6 @@ class SymbolicCircuitMagnet(MagnetModel):
         self._numeric = ca.Function("circuit_magnet", [s, i], [ca.vertcat(*self._quantities(s, i))],
                                     ["s", "I"], ["F_psi_psiI_psis"])
         self._last: tuple[Any, Any, tuple] | None = None
-        self._i_nom_cache: dict[tuple[float, float], float] = {}
 
     # ---------------------------------------------------------------- closed-form circuit
     def _H(self, B: Any) -> Any:
@@ -183,12 +182,10 @@ class SymbolicCircuitMagnet(MagnetModel):
     def dpsi_ds(self, s: Any, I: Any) -> Any:
         return self._get(3, s, I)
 
+    @cached_per_point
     def nominal_current(self, s: float, load: float) -> float:
         """Current [A] carrying ``load`` [N] at gap ``s`` [m] in this evaluation (cached)."""
-        key = (float(s), float(load))
-        if key not in self._i_nom_cache:
-            self._i_nom_cache[key] = super().nominal_current(s, load)
-        return self._i_nom_cache[key]
+        return super().nominal_current(s, load)
 
     def newton_error(self, s: np.ndarray, I: np.ndarray) -> float:
         """Largest relative error of F, psi, psi_I, psi_s against the converged numpy circuit.

@@ -20,7 +20,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from maglev.magnet.base import MagnetModel, is_symbolic
+from maglev.magnet.base import MagnetModel, cached_per_point, is_symbolic
 from maglev.magnet.bilinear import BilinearTables
 from maglev.magnet.tables import QUANTITIES, MagnetTables
 
@@ -55,7 +55,6 @@ class TableMagnet(MagnetModel):
         self._numeric = BilinearTables(u, tables.I, values)
         self._interp: dict[str, ca.Function] = {}
         self._surrogate = surrogate
-        self._i_nom_cache: dict[tuple[float, float], float] = {}
 
     # ------------------------------------------------------------------------------ numpy
     def evaluate(self, s: np.ndarray, I: np.ndarray) -> np.ndarray:
@@ -119,14 +118,12 @@ class TableMagnet(MagnetModel):
             return float(self.surrogate.evaluate_numpy("F", s, I))
         return float(self._casadi_interpolant("F")(ca.vertcat(1.0 / s, I)))
 
+    @cached_per_point
     def nominal_current(self, s: float, load: float) -> float:
         """Current [A] carrying ``load`` [N] at gap ``s`` [m], as the symbolic path sees it.
 
         Cached per (s, load). Raises ``ValueError`` if the tables cannot carry the load.
         """
-        key = (float(s), float(load))
-        if key in self._i_nom_cache:
-            return self._i_nom_cache[key]
         from scipy.optimize import brentq
 
         I_hi = float(self.tables.I[-1])
@@ -138,6 +135,4 @@ class TableMagnet(MagnetModel):
             raise ValueError(f"magnet tables cannot carry {load:.1f} N at s = {s * 1e3:.2f} mm "
                              f"(largest tabulated current {I_hi:.1f} A)")
         lo = max(float(self.tables.I[0]), 0.0)
-        value = float(brentq(residual, lo, I_hi, xtol=1e-12, rtol=1e-14))
-        self._i_nom_cache[key] = value
-        return value
+        return float(brentq(residual, lo, I_hi, xtol=1e-12, rtol=1e-14))
