@@ -15,6 +15,19 @@ import numpy as np
 from scipy import signal as sps
 
 
+def checked_signal(x: np.ndarray, fs: float) -> np.ndarray:
+    """``x`` as a one-dimensional float array of >= 2 finite samples, ``fs`` > 0 Hz, or a
+    ``ValueError`` saying which is wrong (shared by the spectra of ``maglev.analysis``)."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim != 1 or x.size < 2:
+        raise ValueError(f"signal must be one-dimensional with >= 2 samples, got shape {x.shape}")
+    if not (np.isfinite(fs) and fs > 0):
+        raise ValueError(f"sampling rate must be > 0 Hz, got {fs!r}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("signal contains NaN or inf; drop unfinished samples first")
+    return x
+
+
 def band_rms(signal: np.ndarray, fs: float, f_lo: float, f_hi: float) -> float:
     """RMS of the record's content between ``f_lo`` and ``f_hi`` [Hz] (inclusive).
 
@@ -32,9 +45,7 @@ def band_rms(signal: np.ndarray, fs: float, f_lo: float, f_hi: float) -> float:
     float
         Band RMS [X].
     """
-    x = np.asarray(signal, dtype=float).ravel()
-    if x.size < 2 or not np.all(np.isfinite(x)) or not fs > 0.0:
-        raise ValueError("band_rms: need >= 2 finite samples (no NaN/inf) and fs > 0")
+    x = checked_signal(signal, fs)
     if not 0.0 <= f_lo < f_hi:
         raise ValueError(f"need 0 <= f_lo < f_hi, got {f_lo!r}, {f_hi!r}")
     n = x.size

@@ -19,22 +19,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal as sps
 
-from maglev.band_rms import band_rms
+from maglev.band_rms import band_rms, checked_signal
 
 DEFAULT_RESOLUTION_HZ = 0.1
 
 __all__ = ["DEFAULT_RESOLUTION_HZ", "amplitude_spectrum", "band_rms", "psd"]
-
-
-def _check(x: np.ndarray, fs: float) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.ndim != 1 or x.size < 2:
-        raise ValueError(f"signal must be one-dimensional with >= 2 samples, got shape {x.shape}")
-    if not (np.isfinite(fs) and fs > 0):
-        raise ValueError(f"sampling rate must be > 0 Hz, got {fs!r}")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("signal contains NaN or inf; drop unfinished samples first")
-    return x
 
 
 def _nperseg(n: int, fs: float, resolution_hz: float) -> int:
@@ -63,7 +52,7 @@ def psd(signal: np.ndarray, fs: float, *, resolution_hz: float = DEFAULT_RESOLUT
     Pxx : numpy.ndarray, shape (m,)
         PSD [X^2/Hz]; ``sum(Pxx) * df`` is the variance.
     """
-    x = _check(signal, fs)
+    x = checked_signal(signal, fs)
     return sps.welch(x, fs=fs, window="hann", nperseg=_nperseg(x.size, fs, resolution_hz),
                      detrend="constant", scaling="density")
 
@@ -91,7 +80,7 @@ def amplitude_spectrum(signal: np.ndarray, fs: float, *,
     amplitude : numpy.ndarray, shape (m,)
         Amplitude [X].
     """
-    x = _check(signal, fs)
+    x = checked_signal(signal, fs)
     f, p = sps.welch(x, fs=fs, window="flattop", nperseg=_nperseg(x.size, fs, resolution_hz),
                      detrend="constant", scaling="spectrum")
     return f, np.sqrt(2.0 * p)
