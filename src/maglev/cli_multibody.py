@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import get_args
 
 import typer
 from rich.console import Console
@@ -15,10 +16,11 @@ from maglev.cli_common import (
     report_written,
     solver_output_to,
 )
-from maglev.config import ParameterError, ParameterSet
+from maglev.config import ControllerParams, ParameterError, ParameterSet
 
 console = Console()
-MAGNET_EVALS = ("analytic", "circuit", "surrogate", "bspline", "linear", "params")
+MAGNET_EVALS = (*get_args(ControllerParams.model_fields["magnet_eval"].annotation), "params")
+"""``--magnet-eval`` choices: the parameter file's allowed values, or ``params`` (keep the file's)."""
 
 
 def _with_magnet_eval(params: ParameterSet, magnet_eval: str) -> ParameterSet:
