@@ -20,11 +20,6 @@ def rti(params):
     return build_controller("C2M-RTI", params)
 
 
-@pytest.fixture(scope="module")
-def sqp(params):
-    return build_controller("C2M", params)
-
-
 def test_rti_preset_builds_an_rti_controller(rti):
     assert isinstance(rti, RtiController)
     assert rti.spec.solver_options["nlp_solver_type"] == "SQP_RTI"
@@ -47,10 +42,10 @@ def test_rti_settles_on_the_control_model_from_a_1mm_offset(rti):
     assert np.all(r["U"] <= rti.U_max + 1e-9) and np.all(r["U"] >= rti.U_min - 1e-9)
 
 
-def test_rti_first_input_converges_to_the_sqp_solution(rti, sqp, params):
+def test_rti_first_input_converges_to_the_sqp_solution(rti, params):
     """Repeated RTI iterations on one OCP (fixed state, no shift) are Gauss-Newton SQP iterations:
     their u_0 tends to the converged SQP u_0."""
-    model = sqp.spec.model
+    model = rti.spec.model
     x = model.x_nom.copy()
     x[0] = 0.5e-3
     p = np.array([0.0, 0.01])
