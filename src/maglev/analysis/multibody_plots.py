@@ -13,8 +13,14 @@ from matplotlib.figure import Figure
 from maglev.analysis.io import girder_span
 from maglev.analysis.metrics import DEFAULT_SETTLE_S, sample_rate, settled
 from maglev.analysis.multibody_metrics import BAND_HZ, settled_multibody
-from maglev.analysis.plots import _color, _finish, _name, mark_frequencies
-from maglev.analysis.spectra import amplitude_spectrum
+from maglev.analysis.plots import (
+    _color,
+    _finish,
+    _finish_spectrum,
+    _name,
+    _spectrum_line,
+    mark_frequencies,
+)
 
 __all__ = ["plot_gap_rmse", "plot_section_spectra", "plot_validation_spectrum"]
 
@@ -29,10 +35,8 @@ def plot_section_spectra(datasets: Sequence[xr.Dataset], path: str | Path | None
     for ax, sec in zip(axes, sections, strict=True):
         for i, ds in enumerate(datasets):
             a = settled_multibody(ds, settle_s)["z2ddot"].sel(section=sec).values
-            f, amp = amplitude_spectrum(a, sample_rate(ds))
-            keep = (f >= f_min) & (f <= f_max)
-            ax.loglog(f[keep], amp[keep], color=_color(_name(ds), i), label=_name(ds),
-                      linewidth=1.2)
+            _spectrum_line(ax, a, sample_rate(ds), f_min, f_max, color=_color(_name(ds), i),
+                           label=_name(ds))
         ax.axvspan(*BAND_HZ, color="tab:orange", alpha=0.08, label="1-5 Hz band")
         mark_frequencies(ax, datasets[0].attrs, girder_span(datasets[0]), f_max, harmonics=11)
         ax.set_ylabel(f"{sec}: $\\ddot z_2$ [m/s$^2$]")
@@ -78,15 +82,7 @@ def plot_validation_spectrum(multibody: xr.Dataset, two_mass: xr.Dataset,
     a_tm = settled(two_mass, settle_s)["z2ddot"].values
     for a, fs, label, c in ((a_mb, sample_rate(multibody), "multibody, middle section", "tab:blue"),
                             (a_tm, sample_rate(two_mass), "two-mass model", "tab:red")):
-        f, amp = amplitude_spectrum(a, fs)
-        keep = (f >= f_min) & (f <= f_max)
-        ax.loglog(f[keep], amp[keep], color=c, label=label, linewidth=1.2)
+        _spectrum_line(ax, a, fs, f_min, f_max, color=c, label=label)
     mark_frequencies(ax, multibody.attrs, girder_span(multibody), f_max, harmonics=11)
-    ax.set_xlim(f_min, f_max)
-    ax.set_xlabel("frequency [Hz]")
-    ax.set_ylabel(r"amplitude of $\ddot z_2$ [m/s$^2$]")
-    ax.set_title("Model validation: car-body acceleration spectra (paper Fig. 4)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return _finish(fig, path)
+    return _finish_spectrum(fig, ax, f_min, f_max,
+                            "Model validation: car-body acceleration spectra (paper Fig. 4)", path)

@@ -84,14 +84,29 @@ def plot_spectrum(datasets: Sequence[xr.Dataset], path: str | Path | None = None
     fs = sample_rate(datasets[0])
     for i, ds in enumerate(datasets):
         w = settled(ds, settle_s)
-        f, amp = amplitude_spectrum(w["z2ddot"].values, sample_rate(ds))
-        keep = (f >= f_min) & (f <= f_max)
-        ax.loglog(f[keep], amp[keep], color=_color(_name(ds), i), label=_name(ds), linewidth=1.2)
+        _spectrum_line(ax, w["z2ddot"].values, sample_rate(ds), f_min, f_max,
+                       color=_color(_name(ds), i), label=_name(ds))
     mark_frequencies(ax, datasets[0].attrs, girder_span(datasets[0]), min(f_max, fs / 2), harmonics=7)
-    ax.set_xlim(f_min, min(f_max, fs / 2))
+    return _finish_spectrum(fig, ax, f_min, min(f_max, fs / 2),
+                            "Car-body acceleration spectrum (Welch, flat-top window, 0.1 Hz bins)",
+                            path)
+
+
+def _spectrum_line(ax, signal: np.ndarray, fs: float, f_min: float, f_max: float,  # noqa: ANN001
+                   **style) -> None:
+    """Amplitude spectrum of ``signal`` (sampled at ``fs`` [Hz]) on log-log axes, [f_min, f_max]."""
+    f, amp = amplitude_spectrum(signal, fs)
+    keep = (f >= f_min) & (f <= f_max)
+    ax.loglog(f[keep], amp[keep], linewidth=1.2, **style)
+
+
+def _finish_spectrum(fig: Figure, ax, f_min: float, f_max: float, title: str,  # noqa: ANN001
+                     path: str | Path | None) -> bytes:
+    """Axes, labels, grid and legend of a one-panel car-body spectrum; the PNG bytes."""
+    ax.set_xlim(f_min, f_max)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel(r"amplitude of $\ddot z_2$ [m/s$^2$]")
-    ax.set_title("Car-body acceleration spectrum (Welch, flat-top window, 0.1 Hz bins)")
+    ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     fig.tight_layout()
