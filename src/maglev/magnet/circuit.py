@@ -118,8 +118,10 @@ class MagnetCircuit(MagnetModel):
         return (self.w + self.c * s) * (self.d + self.c * s)
 
     def gap_reluctance(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reluctance of one air gap [1/H] and its derivative d R_g / d s [1/(H m)]."""
-        s = np.asarray(s, dtype=float)
+        """Reluctance of one air gap [1/H] and its derivative d R_g / d s [1/(H m)] (numpy arrays,
+        or CasADi expressions for ``maglev.magnet.circuit_symbolic``)."""
+        if not is_symbolic(s):
+            s = np.asarray(s, dtype=float)
         a = self.effective_area(s)
         da = self.c * (self.w + self.c * s) + self.c * (self.d + self.c * s)
         return s / (MU0 * a), (a - s * da) / (MU0 * a * a)

@@ -124,10 +124,7 @@ class SymbolicCircuitMagnet(MagnetModel):
         s = ca.fmin(ca.fmax(s, self.s_bounds[0]), self.s_bounds[1])
         I = ca.fmin(ca.fmax(I, self.I_bounds[0]), self.I_bounds[1])
         theta = c.N * I
-        a = (c.w + c.c * s) * (c.d + c.c * s)
-        da = c.c * (c.w + c.c * s) + c.c * (c.d + c.c * s)
-        Rg = s / (MU0 * a)
-        dRg = (a - s * da) / (MU0 * a * a)
+        Rg, dRg = c.gap_reluctance(s)
         phi = self._initial_flux(theta, Rg)
         for _ in range(self.n_newton):
             r, dr, *_ = self._network(phi, Rg, theta)
