@@ -17,7 +17,8 @@ from maglev.control.acados_env import build_solver, ensure_acados, ocp_hash
 pytestmark = pytest.mark.acados
 
 
-def pendulum_ocp(N: int = 10, tf: float = 1.0, u_max: float = 1.0, max_iter: int = 50, extra_state=False):
+def pendulum_ocp(N: int = 10, tf: float = 1.0, u_max: float = 1.0, max_iter: int = 50, extra_state=False,
+                 r: float = 0.1):
     """A small swing-up-like OCP: x = [angle, rate] (+ an integrator state), u = torque."""
     ensure_acados()
     from acados.acados_template import AcadosModel, AcadosOcp
@@ -31,7 +32,7 @@ def pendulum_ocp(N: int = 10, tf: float = 1.0, u_max: float = 1.0, max_iter: int
     ocp = AcadosOcp()
     ocp.model, ocp.dims.N = m, N
     ocp.cost.cost_type = "NONLINEAR_LS"
-    ocp.cost.W = np.diag([1.0] * nx + [0.1])
+    ocp.cost.W = np.diag([1.0] * nx + [r])
     ocp.cost.yref = np.zeros(nx + 1)
     ocp.constraints.lbu, ocp.constraints.ubu, ocp.constraints.idxbu = (np.array([-u_max]),
                                                                         np.array([u_max]), np.array([0]))
@@ -77,6 +78,23 @@ def test_hash_sees_model_dims_and_options_but_not_the_name():
     changed = pendulum_ocp()
     changed.model.f_expl_expr = ca.vertcat(changed.model.x[1], -2 * ca.sin(changed.model.x[0]))
     assert ocp_hash(changed) != base
+    assert ocp_hash(pendulum_ocp(r=5.0)) == base  # weights are data (set_weights), not code
+
+
+def test_a_solver_loaded_for_other_weights_solves_with_its_own_weights(tmp_path):
+    cheap, info = build_solver(pendulum_ocp(r=0.1), prefix="pend", cache_dir=tmp_path / "a")
+    costly, info2 = build_solver(pendulum_ocp(r=5.0), prefix="pend", cache_dir=tmp_path / "a")
+    assert info.compiled and not info2.compiled and info2.folder == info.folder
+    # the reference: the same OCP compiled on its own, with its weights in the generated code
+    alone, info3 = build_solver(pendulum_ocp(r=5.0), prefix="pend", cache_dir=tmp_path / "b")
+    assert info3.compiled
+    u_loaded, cost_loaded = solve_from(costly, [0.5, 0.0])
+    u_alone, cost_alone = solve_from(alone, [0.5, 0.0])
+    np.testing.assert_allclose(u_loaded, u_alone, rtol=0, atol=1e-9)  # converged to 1e-10
+    assert cost_loaded == pytest.approx(cost_alone, rel=1e-9)
+    # and the weights matter here: the cheap input's plan is another one
+    u_cheap, _ = solve_from(cheap, [0.5, 0.0])
+    assert np.max(np.abs(u_cheap - u_alone)) > 1e-2
 
 
 def test_build_solve_then_reuse_without_compiling(tmp_path, monkeypatch):

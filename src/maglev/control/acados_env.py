@@ -50,6 +50,9 @@ log = logging.getLogger(__name__)
 _READY = False
 _PRELOADED: list[ctypes.CDLL] = []
 _MARKER = "MAGLEV_BUILD_OK"
+WEIGHT_FIELDS = ("W", "W_0", "W_e")
+"""Cost fields left out of the cache key (``ocp_hash``) and set at start-up (``set_weights``)."""
+_LS_COSTS = ("LINEAR_LS", "NONLINEAR_LS")
 _PRELOAD_LIBS = ("libblasfeo.so", "libhpipm.so", "libqpOASES_e.so.3.1")
 
 
@@ -169,6 +172,8 @@ def _options_description(ocp: AcadosOcp) -> str:
     desc = {}
     for part in ("dims", "cost", "constraints", "solver_options"):
         desc[part] = format_class_dict(dict(getattr(probe, part).__dict__))
+    for key in WEIGHT_FIELDS:  # data of the solver, set on every stage by set_weights
+        desc["cost"].pop(key, None)
     desc["parameter_values"] = probe.parameter_values
 
     def default(o: Any) -> Any:
@@ -181,11 +186,42 @@ def _options_description(ocp: AcadosOcp) -> str:
     return json.dumps(desc, default=default, sort_keys=True)
 
 
+def set_weights(solver: AcadosOcpSolver, ocp: AcadosOcp) -> None:
+    """Set ``ocp``'s least-squares weight matrices on every stage of ``solver``.
+
+    The generated code starts with the weights of the OCP it was generated from, which for a
+    cached solver may be another weight set (the cache key leaves them out); this makes the solver
+    use ``ocp``'s: ``W_0`` on stage 0, ``W`` on stages 1..N-1 and ``W_e`` on stage N (when the
+    terminal cost has outputs).
+
+    Parameters
+    ----------
+    solver : AcadosOcpSolver
+    ocp : AcadosOcp
+        The description ``solver`` was built for (same dims).
+    """
+    n = int(ocp.dims.N)
+    cost = ocp.cost
+    if cost.cost_type_0 is None:  # acados then uses the path cost on stage 0 too
+        first = (cost.cost_type, cost.W)
+    else:
+        first = (cost.cost_type_0, cost.W_0)
+    if first[0] in _LS_COSTS and np.size(first[1]):
+        solver.cost_set(0, "W", np.asarray(first[1], float))
+    if cost.cost_type in _LS_COSTS and np.size(cost.W):
+        for k in range(1, n):
+            solver.cost_set(k, "W", np.asarray(cost.W, float))
+    if cost.cost_type_e in _LS_COSTS and np.size(cost.W_e) and int(ocp.dims.ny_e) > 0:
+        solver.cost_set(n, "W", np.asarray(cost.W_e, float))
+
+
 def ocp_hash(ocp: AcadosOcp) -> str:
     """Hash (sha256 hex) of everything that shapes the generated code of ``ocp``.
 
     Covers the model expressions (CasADi serialisation), dims, cost, constraints, solver options,
-    parameter defaults, and the acados and CasADi versions; not the model name or any path.
+    parameter defaults, and the acados and CasADi versions; not the model name, any path, or the
+    cost's weight matrices (``WEIGHT_FIELDS``): those are data that ``build_solver`` sets on every
+    stage, so OCPs that differ only in their weights share one compiled solver.
     """
     ensure_acados()
     h = hashlib.sha256()
@@ -283,6 +319,7 @@ def build_solver(ocp: AcadosOcp, prefix: str = "ocp", *, cache_dir: str | Path |
                     (folder / _MARKER).write_text(f"{key}\n")
         finally:
             os.chdir(cwd)
+    set_weights(solver, ocp)
     seconds = time.perf_counter() - t0
     if ready:
         log.debug("loaded solver %s from %s (%.2f s)", name, folder, seconds)
