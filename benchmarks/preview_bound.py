@@ -1,20 +1,27 @@
 """What a perfect preview would give the multibody study, against the vehicle preview and none.
 
     python benchmarks/preview_bound.py [--duration 2] [--preset C2M-RTI] [--workers 2]
+        [--rides vehicle,replay]
 
-Three rides of the multibody study (48 units, flexible girders, 600 km/h), same preset and weights:
+Rides of the multibody study (48 units, flexible girders, 600 km/h), same preset and weights, on
+the shipped parameters (the EKF estimates each unit's state and guideway):
 
-* ``none``: the guideway held constant over the horizon (the paper);
+* ``none`` (always first): the guideway held constant over the horizon (the paper);
 * ``vehicle``: the guideway learnt from the units ahead (``controller.preview = "vehicle"``);
+* ``vehicle+span``: the same with the span correction (``preview.vehicle_span_correction``);
 * ``replay``: every unit's horizon is the guideway it will really meet, replayed from the
   ``none`` ride's record of its own d_gw (the girders deflect almost the same under either
   controller; the replay is anchored at the unit's current d_gw, so only the increments ahead are
-  replayed). No vehicle can know this; it bounds what the vehicle preview could reach.
+  replayed). No vehicle can know this; it bounds what the vehicle preview could reach;
+* any of them with ``:front``, ``:middle``, ``:rear`` or a ``+``-joined list (``vehicle:front+rear``):
+  that preview on those sections' units only, the others on the constant guideway: which units'
+  previews move which car body.
 
 Prints one JSON line per ride: gap RMSE per unit [mm] and car-body RMS acceleration per section
 [m/s^2] after the first 0.5 s, the ratios to ``none``, and the vehicle preview's prediction error
 (RMS over the settled ride of the horizon's d_gw against the d_gw the unit then met, at nodes 10,
-25 and 50 [um], per unit) next to that of the constant guideway.
+25 and 50 [um], per unit, the store told what the units' controllers used: their estimates with
+the default ``[estimation] method = "ekf"``) next to that of the constant guideway.
 """
 
 from __future__ import annotations
@@ -46,11 +53,43 @@ class Replay:
     def reset(self) -> None:
         self.k = 0
 
-    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
+    def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
         idx = np.minimum(self.k + self.offsets, self.d.shape[0] - 1)
         self.k += 1
         ahead = self.d[idx].T  # (n_units, N + 1)
-        return stage_parameters(np.asarray(d_est)[:, None] + ahead - ahead[:, :1], self.tau)
+        return stage_parameters(np.asarray(d_anchor)[:, None] + ahead - ahead[:, :1], self.tau)
+
+    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
+        """The replay learns nothing."""
+
+
+class Masked:
+    """A preview for some units only: the others get the paper's constant guideway."""
+
+    def __init__(self, inner, units: np.ndarray) -> None:  # noqa: ANN001
+        self.inner, self.units = inner, np.asarray(units)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
+        P = self.inner.horizon(X, d_anchor)
+        off = np.setdiff1d(np.arange(P.shape[0]), self.units)
+        P[off, :, 0] = np.asarray(d_anchor)[off, None]
+        P[off, :, 1] = 0.0
+        return P
+
+    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
+        self.inner.report(X, d_used)
+
+
+SECTION_UNITS = {"front": np.arange(0, 16), "middle": np.arange(16, 32),
+                 "rear": np.arange(32, 48)}
+
+
+def units_of(spec: str) -> np.ndarray:
+    """Units of a ``+``-joined list of sections (``front+rear``)."""
+    return np.concatenate([SECTION_UNITS[name] for name in spec.split("+")])
 
 
 def ride(params, preset: str, preview, workers: int) -> dict:  # noqa: ANN001
@@ -58,11 +97,16 @@ def ride(params, preset: str, preview, workers: int) -> dict:  # noqa: ANN001
     plant = build_multibody_plant(params, study)
     bank = controller_bank(params, [preset] * plant.n_units, study.weights, n_workers=workers)
     try:
-        if preview == "vehicle":
+        if isinstance(preview, str) and preview.startswith("vehicle"):
+            name, _, only = preview.partition(":")
+            over = {"controller.preview": "vehicle",
+                    "preview.vehicle_span_correction": name == "vehicle+span"}
             x = plant.vehicle.layout.x_magnet
-            preview = preview_source(with_overrides(params, {"controller.preview": "vehicle"}),
-                                     bank.node_times, profile=None, flexible=True,
-                                     n_units=plant.n_units, extent=float(x.max() - x.min()))
+            preview = preview_source(with_overrides(params, over), bank.node_times, profile=None,
+                                     flexible=True, n_units=plant.n_units,
+                                     extent=float(x.max() - x.min()))
+            if only:
+                preview = Masked(preview, units_of(only))
         elif preview == "none":
             preview = None
         elif callable(preview):
@@ -78,18 +122,26 @@ def ride(params, preset: str, preview, workers: int) -> dict:  # noqa: ANN001
     z2 = rec.section["z2ddot"][:n][keep]
     return {"outcome": outcome.reason, "gap_rmse_mm": np.sqrt(np.mean(err**2, axis=0)) * 1e3,
             "z2ddot_rms": np.sqrt(np.mean(z2**2, axis=0)), "d_gw": rec.unit["d_gw"][:n].copy(),
+            "reported": np.where(np.isnan(rec.unit["est_d_gw"][:n]), rec.unit["d_gw"][:n],
+                                 rec.unit["est_d_gw"][:n]).astype(float),
             "x": plant.vehicle.layout.x_magnet, "speed": plant.speed}
 
 
 def prediction_error(d_gw: np.ndarray, x: np.ndarray, speed: float, tau: np.ndarray,
-                     delta: float) -> dict:
+                     delta: float, reported: np.ndarray | None = None) -> dict:
     """RMS error [um] of the vehicle preview and of the constant guideway at nodes 10, 25, 50,
-    replayed over a record ``d_gw`` (time, unit)."""
+    replayed over a record ``d_gw`` (time, unit) of the true guideway, the store told
+    ``reported`` (time, unit; the units' estimates, default the truth). The horizon is anchored
+    at the true d_gw: the error is that of the increments ahead, which is what the controller
+    uses (its model takes only the rates)."""
     prev = VehiclePreview(tau, speed)
     offs = np.rint(tau / delta).astype(int)
+    reported = d_gw if reported is None else reported
     errs, const = [], []
     for k in range(d_gw.shape[0] - offs[-1]):
-        P = prev.step(x + speed * k * delta, d_gw[k])
+        X = x + speed * k * delta
+        P = prev.horizon(X, d_gw[k])
+        prev.report(X, reported[k])
         if k * delta < SETTLE_S:
             continue
         met = d_gw[k + offs].T
@@ -106,26 +158,38 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.0)
     ap.add_argument("--preset", default="C2M-RTI")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--rides", default="vehicle,replay",
+                    help="after none, comma-separated: vehicle, vehicle+span (the span "
+                    "correction), replay, each optionally ':front+rear' etc. (the preview on "
+                    "those sections' units only)")
     a = ap.parse_args()
     params = with_overrides(load_params(), {"scenario.duration": a.duration})
     delta = params.controller.delta
     base = ride(params, a.preset, "none", a.workers)
-    runs = {"none": base,
-            "vehicle": ride(params, a.preset, "vehicle", a.workers),
-            "replay": ride(params, a.preset, lambda tau: Replay(base["d_gw"], tau, delta),
-                           a.workers)}
-    for name, r in runs.items():
-        row = {"ride": name, "preset": a.preset, "duration_s": a.duration, "outcome": r["outcome"],
-               "gap_rmse_mm": r["gap_rmse_mm"].round(4).tolist(),
-               "gap_rmse_ratio": (r["gap_rmse_mm"] / base["gap_rmse_mm"]).round(3).tolist(),
-               "z2ddot_rms_sections": r["z2ddot_rms"].tolist(),
-               "z2ddot_rms_ratio": (r["z2ddot_rms"] / base["z2ddot_rms"]).round(3).tolist()}
-        if name == "vehicle":
-            tau = np.arange(51) * delta if a.preset.startswith("C2M") else None
-            if tau is not None:
-                row["prediction_error"] = prediction_error(base["d_gw"], base["x"], base["speed"],
-                                                           tau, delta)
-        print(json.dumps(row), flush=True)
+    _print("none", base, base, a)
+    for name in a.rides.split(","):
+        kind, _, only = name.partition(":")
+        if kind == "replay":
+            src = (lambda tau: Replay(base["d_gw"], tau, delta)) if not only else (
+                lambda tau, only=only: Masked(Replay(base["d_gw"], tau, delta), units_of(only)))
+            _print(name, ride(params, a.preset, src, a.workers), base, a)
+        else:
+            _print(name, ride(params, a.preset, name, a.workers), base, a)
+
+
+def _print(name: str, r: dict, base: dict, a) -> None:  # noqa: ANN001
+    """One JSON line: the ride's gap RMSE and car-body RMS, their ratios to ``base``; for the
+    plain vehicle preview its prediction error replayed over ``base``."""
+    row = {"ride": name, "preset": a.preset, "duration_s": a.duration, "outcome": r["outcome"],
+           "gap_rmse_mm": r["gap_rmse_mm"].round(4).tolist(),
+           "gap_rmse_ratio": (r["gap_rmse_mm"] / base["gap_rmse_mm"]).round(3).tolist(),
+           "z2ddot_rms_sections": r["z2ddot_rms"].tolist(),
+           "z2ddot_rms_ratio": (r["z2ddot_rms"] / base["z2ddot_rms"]).round(3).tolist()}
+    if name == "vehicle" and a.preset.startswith("C2M"):
+        delta = 1e-3
+        row["prediction_error"] = prediction_error(base["d_gw"], base["x"], base["speed"],
+                                                   np.arange(51) * delta, delta, base["reported"])
+    print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":

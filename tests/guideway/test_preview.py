@@ -148,6 +148,81 @@ def test_vehicle_preview_takes_the_units_estimates_as_they_are():
                                atol=INTERP)
 
 
+def test_vehicle_preview_horizon_reads_only_and_the_report_reaches_the_next_sample():
+    # the loop reads every unit's horizon before the controllers run and reports their estimates
+    # after: a horizon never writes, and a report is read from the next sample on
+    x_units = np.array([60.0, 50.0])
+    split, joint = VehiclePreview(TAU, V), VehiclePreview(TAU, V)
+    for k in range(80):
+        X = x_units + V * DELTA * k
+        est = _sine(X) + 1e-4 * np.sin(0.3 * k)  # estimates with their own error
+        P = split.horizon(X, _sine(X))
+        again = split.horizon(X, _sine(X))
+        split.report(X, est)
+        np.testing.assert_array_equal(again, P)
+        Q = joint.step(X, est)
+        # the anchor only moves the horizon; the increments are those of the reports
+        np.testing.assert_allclose(P[..., 0] - P[:, :1, 0], Q[..., 0] - Q[:, :1, 0], atol=1e-15)
+        np.testing.assert_allclose(P[..., 1], Q[..., 1], atol=1e-12)
+    assert split.known_nodes[1] == TAU.size
+
+
+SPAN = 24.768
+
+
+def _sag(s, r):
+    """A girder's deflection under a moving vehicle [m]: at span position s [m] when the vehicle's
+    front is r [m] past it; the girder sags as more of the vehicle comes onto it (sin^2: smooth
+    across the supports, so that linear interpolation stays within ``INTERP``)."""
+    return 1e-3 * np.sin(np.pi * s / SPAN) ** 2 * (1.0 - np.exp(-np.maximum(r, 0.0) / 5.0))
+
+
+def _ride_flexible(n_samples, span):
+    """Eight units in a row over identical flexible girders plus a rigid irregularity; returns the
+    preview, the last sample's positions, horizons, and the guideway each unit will meet."""
+    r_units = 1.548 * np.arange(8)  # how far behind the front each unit rides [m]
+    prev = VehiclePreview(TAU, V, span=span)
+    for k in range(n_samples):
+        front = 10.0 + V * DELTA * k
+        X = front - r_units
+        d = _sine(X) + _sag(X % SPAN, r_units)  # the rigid profile plus the girder's sag
+        P = prev.horizon(X, d)
+        prev.report(X, d)
+    x = X[:, None] + V * TAU[None, :]
+    met = _sine(x) + _sag(x % SPAN, r_units[:, None])  # the sag under this unit, not the one ahead
+    return prev, X, P, met
+
+
+def test_span_correction_predicts_a_repeating_girder_deflection_the_unit_ahead_did_not_see():
+    prev, X, P, met = _ride_flexible(400, SPAN)  # 67 m: more than a span and a horizon
+    plain = _ride_flexible(400, None)[2]
+    assert np.all(prev.corrected_nodes[6:] == TAU.size)
+    inc = P[6:, :, 0] - P[6:, :1, 0]
+    truth = met[6:] - met[6:, :1]
+    np.testing.assert_allclose(inc, truth, rtol=0, atol=2 * INTERP)
+    # the plain store hands on the sag under the unit ahead
+    plain_err = np.abs(plain[6:, :, 0] - plain[6:, :1, 0] - truth).max()
+    assert plain_err > 5 * 2 * INTERP  # 43 um
+
+
+def test_span_correction_falls_back_to_the_plain_store_before_a_span_has_passed():
+    prev, _, P, _ = _ride_flexible(100, SPAN)  # 17 m: no unit has a report one span back
+    assert np.all(prev.corrected_nodes == 0)
+    np.testing.assert_array_equal(P, _ride_flexible(100, None)[2])
+
+
+def test_per_reporter_store_keeps_each_reporters_own_profile():
+    store = ProfileStore(capacity=50.0, n_reporters=2)
+    for k in range(60):
+        X = np.array([20.0, 18.0]) + 0.2 * k
+        store.report(X, np.array([1e-3, -1e-3]) * X)
+    d, known = store.lookup(np.array([[25.0, 25.0]]), np.array([[0, 1]]))
+    assert known.all()
+    np.testing.assert_allclose(d, [[25e-3, -25e-3]], rtol=1e-12)
+    with pytest.raises(ValueError, match="needs the reporter"):
+        store.lookup(np.array([25.0]))
+
+
 def test_vehicle_preview_knows_nothing_at_the_first_sample():
     prev, _, P = _ride_vehicle(1, 100.0 - 1.548 * np.arange(4))
     assert np.all(prev.known_nodes == 0) and np.all(P[..., 1] == 0.0)

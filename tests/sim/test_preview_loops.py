@@ -53,23 +53,49 @@ def test_two_mass_loop_hands_the_controller_the_map_ahead_of_its_track_position(
         np.testing.assert_allclose(P[:, 0], prof.d_gw(v * t + v * TAU), rtol=0, atol=1e-12)
 
 
-def test_multibody_loop_hands_each_unit_what_the_units_ahead_passed():
+class _PreviewBank:
+    """Stands in for the controller bank: holds the voltages, keeps every preview, and says each
+    unit's controller used ``scale`` times the loop's d_gw (an estimate with its own error)."""
+
+    def __init__(self, plant, params, scale=1.0):
+        self.I_nom = np.full(plant.n_units, plant.magnet.holding_current(plant.s_nom,
+                                                                         params.vehicle.load))
+        self.U = plant.magnet.resistance * self.I_nom
+        self.scale, self.previews = scale, []
+
+    def step(self, t, meas, p, preview=None):
+        self.previews.append((t, p.copy(), preview.copy()))
+        stats = np.zeros((p.shape[0], len(STAT_LABELS)))
+        stats[:, STAT_LABELS.index("guideway")] = self.scale * p[:, 0]
+        return self.U.copy(), stats
+
+
+def _rigid_bending_plant():
     params = with_overrides(PARAMS, {"guideway.bending_amplitude": 1e-3})
     prof = GuidewayProfile(GirderBending(params.guideway.span, 1e-3), None)
     plant = MultibodyPlant(multibody_vehicle(params), plant_magnet(params), params, 10,
                            flexible=False, profile=prof)
+    return params, prof, plant
+
+
+def test_multibody_loop_tells_the_store_the_guideway_the_controllers_used():
+    # the store learns what the bank says each unit's controller used (its estimator's d_gw),
+    # not the true d_gw: with every "estimate" twice the truth, the increments ahead double
+    params, prof, plant = _rigid_bending_plant()
+    bank = _PreviewBank(plant, params, scale=2.0)
+    v = params.scenario.speed
+    run_multibody_loop(plant, bank, 0.03, preview=VehiclePreview(TAU, v))
+    t, p, P = bank.previews[19]
+    X = plant.track_positions(t)
+    truth = prof.d_gw(X[10] + v * TAU) - prof.d_gw(X[10])
+    np.testing.assert_allclose(P[10, :, 0] - P[10, 0, 0], 2.0 * truth, rtol=0, atol=2e-5)
+    assert np.abs(truth).max() > 1e-4  # the girder bends over the horizon: the test can fail
+
+
+def test_multibody_loop_hands_each_unit_what_the_units_ahead_passed():
+    params, prof, plant = _rigid_bending_plant()
     n = plant.n_units
-
-    class Bank:
-        I_nom = np.full(n, plant.magnet.holding_current(plant.s_nom, params.vehicle.load))
-        previews = []
-
-        def step(self, t, meas, p, preview=None):
-            self.previews.append((t, p.copy(), preview.copy()))
-            stats = np.zeros((n, len(STAT_LABELS)))
-            return np.full(n, plant.magnet.resistance * self.I_nom[0]), stats
-
-    bank = Bank()
+    bank = _PreviewBank(plant, params)
     v = params.scenario.speed
     rec, _, _ = run_multibody_loop(plant, bank, 0.03, preview=VehiclePreview(TAU, v))
     assert rec.n >= 20
@@ -127,3 +153,33 @@ def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, pri
     gap = r.dataset["gap"].values
     assert np.all((gap > 0.005) & (gap < 0.015))
     assert int(r.dataset.attrs["solver_failures"]) == 0
+
+
+@pytest.mark.acados
+def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cache):
+    # [estimation] method = "ekf" (the default): what the store is told each sample is every
+    # unit's estimated guideway (recorded as est_d_gw), not the true d_gw at its magnet
+    from maglev.sim.multibody.control import controller_bank
+    from maglev.studies.run import build_multibody_plant
+    from maglev.studies.study import STUDIES
+
+    assert PARAMS.estimation.method == "ekf"
+    plant = build_multibody_plant(PARAMS, "multibody")
+    bank = controller_bank(PARAMS, ["C2M-RTI"] * plant.n_units, STUDIES["multibody"].weights,
+                           n_workers=0)
+
+    class Spy(VehiclePreview):
+        told = []
+
+        def report(self, X, d_est):
+            self.told.append(np.array(d_est, dtype=float))
+            super().report(X, d_est)
+
+    spy = Spy(bank.node_times, PARAMS.scenario.speed)
+    rec, outcome, _ = run_multibody_loop(plant, bank, 0.02, preview=spy)
+    assert outcome.complete and len(spy.told) == rec.n == 20
+    told = np.array(spy.told)
+    est, true = rec.unit["est_d_gw"][:rec.n], rec.unit["d_gw"][:rec.n]
+    assert np.all(np.isfinite(est))
+    np.testing.assert_allclose(told, est, rtol=1e-6, atol=1e-12)  # est_d_gw is stored as float32
+    assert np.abs(told - true).max() > 1e-5  # the filter starts from d_gw = 0, the girder sags

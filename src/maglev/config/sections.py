@@ -215,7 +215,8 @@ class ControllerParams(Section):
 
 
 class PreviewParams(Section):
-    """The error of a stored guideway map (``controller.preview = "map"``).
+    """The error of a stored guideway map (``controller.preview = "map"``), and the vehicle
+    preview's span correction (``controller.preview = "vehicle"``).
 
     The map is the rigid profile of the line as an earlier ride measured it: the true profile
     shifted along the track by ``map_misalignment`` (the vehicle's position against the map's),
@@ -232,6 +233,10 @@ class PreviewParams(Section):
                                     description="vehicle position error against the map, "
                                     "positive: the map is read that far ahead [m]")
     map_seed: int = Field(7, ge=0, le=2**32 - 1, description="seed of the map noise [-]")
+    vehicle_span_correction: bool = Field(
+        False, description="vehicle preview on flexible girders: correct what the unit ahead "
+        "reported by the difference of the two units' own reports one girder span earlier "
+        "(``VehiclePreview`` with ``span``)")
 
 
 class ScenarioParams(Section):

@@ -13,9 +13,9 @@ parameters of one unit's OCP:
   pass (each unit's reports joined linearly between consecutive samples) and read by the units
   behind; the most recent report of a position wins (on flexible girders the nearest unit ahead
   saw the girder most recently); a ring buffer over ``capacity`` metres of track;
-* ``VehiclePreview``: one call per sample for all units: every unit reads its horizon from the
-  store (what the units ahead reported up to the previous sample), then reports its guideway
-  estimate at its track position;
+* ``VehiclePreview``: per sample, every unit reads its horizon from the store (``horizon``: what
+  the units ahead reported up to the previous sample), then, once its controller has run, reports
+  the guideway it estimated at its track position (``report``);
 * ``GuidewayMap`` and ``MapPreview``: a stored map of the rigid profile with a stated error
   (``[preview]`` of the parameter file: offset, noise, misalignment in position) and the horizon
   read from it.
@@ -132,28 +132,39 @@ class ProfileStore:
     capacity : float
         Track length the ring buffer holds [m]; older cells are forgotten (unknown again). It must
         exceed the vehicle's length plus the reach of the longest horizon.
+    n_reporters : int, optional
+        Keep one profile per reporter (what each unit itself saw) instead of one shared profile
+        in which the most recent report wins; ``lookup`` then needs ``reporter``.
 
     Notes
     -----
     Each call of ``report`` gives every reporter's position and value; the store remembers each
     reporter's previous report and fills the cells passed since, by linear interpolation between
     the two reports. A first report (or a reporter that has not moved by a cell) writes nothing:
-    a single point is not a profile. Cells written later overwrite earlier ones.
+    a single point is not a profile. Cells written later overwrite earlier ones; a shared store
+    remembers which reporter wrote each cell (``writers``).
     """
 
-    def __init__(self, resolution: float = 0.05, capacity: float = 400.0) -> None:
+    def __init__(self, resolution: float = 0.05, capacity: float = 400.0,
+                 n_reporters: int | None = None) -> None:
         if not (resolution > 0.0 and capacity > 2.0 * resolution):
             raise ValueError(f"need resolution > 0 m and capacity > 2 resolution, got "
                              f"{resolution!r}, {capacity!r}")
+        if n_reporters is not None and n_reporters < 1:
+            raise ValueError(f"n_reporters must be >= 1, got {n_reporters!r}")
         self.resolution = float(resolution)
         self.n_cells = int(np.ceil(capacity / resolution))
-        self._idx = np.full(self.n_cells, np.iinfo(np.int64).min, dtype=np.int64)
-        self._val = np.zeros(self.n_cells)
+        self.n_reporters = n_reporters
+        size = self.n_cells * (n_reporters or 1)
+        self._idx = np.full(size, np.iinfo(np.int64).min, dtype=np.int64)
+        self._val = np.zeros(size)
+        self._who = np.full(size, -1, dtype=np.int64)
         self._last: tuple[np.ndarray, np.ndarray] | None = None
 
     def reset(self) -> None:
         """Forget everything (before a ride)."""
         self._idx[:] = np.iinfo(np.int64).min
+        self._who[:] = -1
         self._last = None
 
     def report(self, X: np.ndarray, d: np.ndarray) -> None:
@@ -167,6 +178,8 @@ class ProfileStore:
         Xp, dp = last
         if Xp.shape != X.shape:
             raise ValueError(f"report: {X.shape[0]} reporters after {Xp.shape[0]} before")
+        if self.n_reporters is not None and X.size != self.n_reporters:
+            raise ValueError(f"report: {X.size} reporters to a store of {self.n_reporters}")
         ok = np.isfinite(X) & np.isfinite(Xp) & np.isfinite(d) & np.isfinite(dp) & (X != Xp)
         h = self.resolution
         lo, hi = np.minimum(Xp, X), np.maximum(Xp, X)
@@ -181,11 +194,40 @@ class ProfileStore:
         j = j0[who] + (np.arange(total) - start)
         w = (j * h - Xp[who]) / (X[who] - Xp[who])
         cell = j % self.n_cells
+        if self.n_reporters is not None:
+            cell = cell + who * self.n_cells
         self._idx[cell] = j
         self._val[cell] = dp[who] + w * (d[who] - dp[who])
+        self._who[cell] = who
 
-    def lookup(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _cells(self, X: np.ndarray, reporter: np.ndarray | None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Cell indices j0 around ``X``, their slots c0, c1 in the buffer, the weight of c1 and
+        where ``X`` is finite."""
+        f = np.asarray(X, dtype=float) / self.resolution
+        finite = np.isfinite(f)
+        j0 = np.floor(np.where(finite, f, 0.0)).astype(np.int64)
+        c0, c1 = j0 % self.n_cells, (j0 + 1) % self.n_cells
+        if self.n_reporters is not None:
+            if reporter is None:
+                raise ValueError("a store of one profile per reporter needs the reporter")
+            base = np.asarray(reporter, dtype=np.int64) * self.n_cells
+            c0, c1 = c0 + base, c1 + base
+        elif reporter is not None:
+            raise ValueError("a shared store has no profile per reporter")
+        return j0, c0, c1, f - j0, finite
+
+    def lookup(self, X: np.ndarray, reporter: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
         """The stored guideway at track positions ``X`` [m] (any shape).
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            Track positions [m].
+        reporter : numpy.ndarray of int, optional
+            With ``n_reporters``: whose profile to read, broadcastable to ``X`` (a reporter index
+            < 0 reads nothing).
 
         Returns
         -------
@@ -194,18 +236,29 @@ class ProfileStore:
         known : numpy.ndarray of bool, shape of ``X``
             Both neighbouring cells hold a report.
         """
-        f = np.asarray(X, dtype=float) / self.resolution
-        finite = np.isfinite(f)
-        j0 = np.floor(np.where(finite, f, 0.0)).astype(np.int64)
-        w = f - j0
-        c0, c1 = j0 % self.n_cells, (j0 + 1) % self.n_cells
+        j0, c0, c1, w, finite = self._cells(X, reporter)
         known = finite & (self._idx[c0] == j0) & (self._idx[c1] == j0 + 1)
+        if reporter is not None:
+            known &= np.asarray(reporter) >= 0
+            c0, c1 = np.where(known, c0, 0), np.where(known, c1, 0)
         d = np.where(known, (1.0 - w) * self._val[c0] + w * self._val[c1], np.nan)
         return d, known
 
+    def cells(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The two cells a shared store's ``lookup`` interpolates at ``X`` [m] (any shape):
+        their positions [m] (j0 h, shape of ``X``), values [m] and writers (the reporter index,
+        -1 where a cell holds nothing of this position), each of shape ``X.shape + (2,)``, and
+        the weight of the second cell (shape of ``X``)."""
+        j0, c0, c1, w, finite = self._cells(X, None)
+        j = np.stack([j0, j0 + 1], axis=-1)
+        c = np.stack([c0, c1], axis=-1)
+        held = finite[..., None] & (self._idx[c] == j)
+        return (j * self.resolution, np.where(held, self._val[c], np.nan),
+                np.where(held, self._who[c], -1), w)
+
 
 class VehiclePreview:
-    """Preview from the units ahead: report, then read each unit's horizon (one call per sample).
+    """Preview from the units ahead: each sample, read every unit's horizon, then the reports.
 
     Parameters
     ----------
@@ -216,37 +269,84 @@ class VehiclePreview:
     store : ProfileStore, optional
         Where the reports go (default a new one; its capacity must cover the vehicle and the
         horizon's reach).
+    span : float, optional
+        Girder span L [m] of flexible girders, for the span correction (see Notes); None: none.
 
     Attributes
     ----------
     known_nodes : numpy.ndarray of int, shape (n,)
-        After ``step``: nodes of each unit's horizon that came from the store (the rest held
+        After ``horizon``: nodes of each unit's horizon that came from the store (the rest held
         constant); 0 for a unit with no preview.
+    corrected_nodes : numpy.ndarray of int, shape (n,)
+        After ``horizon``: of those, the nodes the span correction reached (all or none of a
+        unit's: a horizon half corrected would jump where the correction ends).
+
+    Notes
+    -----
+    Flexible girders deflect under the moving vehicle, so a unit meets a track position at a
+    different deflection than the unit ahead that reported it: the girder is loaded by more of
+    the vehicle, or relaxing behind it. At constant speed over identical girders that difference
+    repeats girder after girder, and the rigid irregularity is the same for every unit. With
+    ``span`` the stored value at X, reported by unit j, is corrected by what the two units saw one
+    span earlier,
+
+        d_i(X) = d_j(X) + (h_i(X - L) - h_j(X - L)),
+
+    h_u the profile unit u itself reported (one ``ProfileStore`` per unit): the irregularity
+    cancels in the bracket, what is left is the difference of the girder's deflection under unit
+    i and under unit j. Where either unit has no report of X - L (the first girder of a ride), the
+    unit's horizon is the plain stored one.
     """
 
-    def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None
-                 ) -> None:
+    def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
+                 span: float | None = None) -> None:
         self.node_times = np.asarray(node_times, dtype=float)
         self.speed = float(speed)
         self.store = store or ProfileStore()
+        if span is not None and not span > 0.0:
+            raise ValueError(f"span must be > 0 m, got {span!r}")
+        self.span = None if span is None else float(span)
+        self._own: ProfileStore | None = None
         self.known_nodes = np.zeros(0, dtype=int)
+        self.corrected_nodes = np.zeros(0, dtype=int)
 
     def reset(self) -> None:
         """Forget the reports (before a ride)."""
         self.store.reset()
+        self._own = None
 
-    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
-        """Each unit's stage parameters from what the others reported up to the last sample; then
-        every unit reports ``d_est`` at ``X`` (so a unit's own reports, with its own estimation
-        error, never enter its own horizon: it reads only the units ahead).
+    def _own_profiles(self, n: int) -> ProfileStore:
+        """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
+        if self._own is None or self._own.n_reporters != n:
+            reach = self.speed * float(self.node_times[-1])
+            self._own = ProfileStore(self.store.resolution, self.span + reach + 20.0, n)
+        return self._own
+
+    def _span_corrected(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The stored guideway at node positions ``pos`` (n, N + 1) [m] with the span correction
+        of the Notes, and where it was possible."""
+        own = self._own
+        if own is None:
+            return np.full(pos.shape, np.nan), np.zeros(pos.shape, dtype=bool)
+        x, val, who, w = self.store.cells(pos)
+        me = np.broadcast_to(np.arange(pos.shape[0])[:, None, None], x.shape)
+        mine, ok_m = own.lookup(x - self.span, me)
+        theirs, ok_t = own.lookup(x - self.span, who)
+        fixed = val + mine - theirs
+        ok = (ok_m & ok_t).all(axis=-1)
+        d = (1.0 - w) * fixed[..., 0] + w * fixed[..., 1]
+        return np.where(ok, d, np.nan), ok
+
+    def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
+        """Each unit's stage parameters from what the units reported up to the last sample.
 
         Parameters
         ----------
         X : numpy.ndarray, shape (n,)
             Track positions of the units' magnets now [m].
-        d_est : numpy.ndarray, shape (n,)
-            Each unit's guideway estimate at its magnet now [m] (the true d_gw under perfect
-            measurement, an estimator's otherwise).
+        d_anchor : numpy.ndarray, shape (n,)
+            The guideway at each magnet now [m] the horizon starts from (``anchored_horizon``).
+            The control models use only the rates, which do not depend on it.
 
         Returns
         -------
@@ -254,11 +354,34 @@ class VehiclePreview:
             ``[d_gw_k, d_gw_dot_k]`` per unit and node [m, m/s] (``stage_parameters``).
         """
         X = np.asarray(X, dtype=float).ravel()
-        d_est = np.asarray(d_est, dtype=float).ravel()
-        stored, known = self.store.lookup(X[:, None] + self.speed * self.node_times[None, :])
-        self.store.report(X, d_est)
+        d_anchor = np.asarray(d_anchor, dtype=float).ravel()
+        pos = X[:, None] + self.speed * self.node_times[None, :]
+        stored, known = self.store.lookup(pos)
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
-        return stage_parameters(anchored_horizon(d_est, stored, known), self.node_times)
+        if self.span is not None:  # a unit's whole known horizon corrected, or none of it
+            fixed, ok = self._span_corrected(pos)
+            prefix = np.cumprod(known, axis=1).astype(bool)
+            whole = np.all(ok | ~prefix, axis=1, keepdims=True) & prefix
+            stored = np.where(whole, fixed, stored)
+            self.corrected_nodes = whole.sum(axis=1)
+        return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
+
+    def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
+        """Every unit reports its guideway estimate ``d_est`` [m] at its track position ``X`` [m]
+        (both shape (n,)): the guideway its controller used this sample (the true d_gw under
+        perfect measurement, its estimator's otherwise). Call it after ``horizon`` of the same
+        sample, so that a unit's own reports, with its own estimation error, never enter its own
+        horizon: it reads only the units ahead."""
+        self.store.report(X, d_est)
+        if self.span is not None:
+            self._own_profiles(np.asarray(X).size).report(X, d_est)
+
+    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
+        """``horizon(X, d_est)``, then ``report(X, d_est)``: one call per sample where the
+        estimate is known before the horizon is needed (a replay of a record)."""
+        P = self.horizon(X, d_est)
+        self.report(X, d_est)
+        return P
 
 
 class GuidewayMap:
@@ -350,12 +473,19 @@ class MapPreview:
     def reset(self) -> None:
         """Nothing to forget."""
 
-    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
-        """Stage parameters (n, N + 1, 2) for units at ``X`` [m] with estimates ``d_est`` [m]
-        (both shape (n,)); see ``VehiclePreview.step``."""
+    def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
+        """Stage parameters (n, N + 1, 2) for units at ``X`` [m] anchored at ``d_anchor`` [m]
+        (both shape (n,)); see ``VehiclePreview.horizon``."""
         X = np.asarray(X, dtype=float).ravel()
-        d_est = np.asarray(d_est, dtype=float).ravel()
+        d_anchor = np.asarray(d_anchor, dtype=float).ravel()
         stored = self._read(X[:, None] + self.speed * self.node_times[None, :])
         known = np.ones(stored.shape, dtype=bool)
         self.known_nodes = np.full(X.size, self.node_times.size, dtype=int)
-        return stage_parameters(anchored_horizon(d_est, stored, known), self.node_times)
+        return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
+
+    def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
+        """Nothing to learn: the map is fixed."""
+
+    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
+        """``horizon(X, d_est)`` (a map learns nothing from the reports)."""
+        return self.horizon(X, d_est)

@@ -161,7 +161,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
     Parameters
     ----------
     params : ParameterSet
-        ``controller.preview``, the ``[preview]`` map error, ``scenario.speed``.
+        ``controller.preview``, the ``[preview]`` map error and span correction,
+        ``scenario.speed``, ``guideway.span``.
     node_times : numpy.ndarray, shape (N + 1,), or None
         The controllers' shooting-node times [s] (None: they differ, no preview possible).
     profile : GuidewayProfile or None
@@ -195,7 +196,9 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
     speed = params.scenario.speed
     if source == "vehicle":
         reach = speed * float(node_times[-1])
-        return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0))
+        correct = flexible and params.preview.vehicle_span_correction
+        return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0),
+                              span=params.guideway.span if correct else None)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 

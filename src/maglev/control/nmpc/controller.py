@@ -389,6 +389,12 @@ class NmpcController:
         return {k: np.asarray(v) for k, v in self._hist.items()}
 
     @property
+    def guideway(self) -> float:
+        """d_gw [m] at the magnet the last ``step`` used: the loop's p[0], or its estimator's
+        estimate (what a guideway preview learns from this unit)."""
+        return float(self._p[0])
+
+    @property
     def counts(self) -> dict[str, int]:
         """Event counters (``solver_failure``, ``fallback_steps``, ``nan_measurement``, ...)."""
         return dict(self.log.counts)

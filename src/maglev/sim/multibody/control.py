@@ -11,6 +11,10 @@ unit's measurements:
     P[i]    = [[d_gw_k, d_gw_dot_k]]        (optional: the guideway per shooting node, (N + 1, 2),
                                              from a preview; ``node_times`` is the units' grid)
 
+and returns per unit the voltage and ``STAT_LABELS``: the solver statistics, the guideway the
+controller used (p[i][0], or its estimator's estimate: what a vehicle preview's store is told),
+and the estimator's results.
+
 Each controller picks the columns named by its ``state_labels``: the paper's controllers the
 perfect state, a controller that reads ``meas_*`` its unit's sensor readings.
 
@@ -43,9 +47,12 @@ STATE_LABELS = ("ds", "dz2", "z1dot", "z2dot", "dI")
 """The perfect state of a unit in the two-mass controller's coordinates."""
 MEAS_LABELS = STATE_LABELS + SENSOR_KEYS
 """The columns the bank ships per unit: the perfect state, then the sensor readings."""
-ESTIMATE_LABELS = ("est_gap_error", "est_d_gw_dot", "est_F_d", "nees")
+ESTIMATE_LABELS = ("est_gap_error", "est_d_gw", "est_d_gw_dot", "est_F_d", "nees")
 """Per-unit estimation results (a state estimator's ``report``; NaN without one)."""
-STAT_LABELS = ("status", "sqp_iter", "time_tot", "wall", "fallback") + ESTIMATE_LABELS
+STEP_LABELS = ("status", "sqp_iter", "time_tot", "wall", "fallback", "guideway")
+"""Per-unit results of the step: solver statistics and ``guideway``, the d_gw [m] at the magnet
+the controller used (the loop's, or its estimator's: what a vehicle preview learns)."""
+STAT_LABELS = STEP_LABELS + ESTIMATE_LABELS
 
 
 def unit_params(params: ParameterSet, m1: float, m2: float) -> ParameterSet:
@@ -114,20 +121,21 @@ class LocalBank:
         ``preview`` (n, N + 1, 2)."""
         U = np.empty(self.n)
         stats = np.empty((self.n, len(STAT_LABELS)))
+        k = len(STEP_LABELS)
         for i, c in enumerate(self.controllers):
             if preview is None:
                 U[i] = c.step(t, meas[i, self._cols[i]], p[i])
             else:
                 U[i] = c.step(t, meas[i, self._cols[i]], p[i], preview=preview[i])
             st = c.last_stats
-            stats[i, :5] = (st["status"], st["sqp_iter"], st["time_tot"], st["wall"],
-                            float(st["fallback"]))
+            stats[i, :k] = (st["status"], st["sqp_iter"], st["time_tot"], st["wall"],
+                            float(st["fallback"]), c.guideway)
             report = self._reports[i]
             if report is None:
-                stats[i, 5:] = np.nan
+                stats[i, k:] = np.nan
             else:  # the unit's true states are in its row (MEAS_LABELS): the NEES needs them
                 rep = report(dict(zip(MEAS_LABELS, meas[i], strict=True)))
-                stats[i, 5:] = [rep[name] for name in ESTIMATE_LABELS]
+                stats[i, k:] = [rep[name] for name in ESTIMATE_LABELS]
         return U, stats
 
     def prepare(self) -> None:

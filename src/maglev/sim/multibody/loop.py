@@ -5,8 +5,10 @@ Per sample t_k: measure every unit (``MultibodyPlant.measure``) and read its sen
 ``plant.params.sensors``, seeded from ``scenario.seed``), give each controller only its own unit's
 signals (``unit_signals``), gather the 48 voltages, integrate the plant over the sample with them
 held. With a guideway preview (``maglev.guideway.preview.VehiclePreview``)
-every unit reports its guideway estimate at its track position each sample and gets its horizon
-from what the units ahead reported (``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2)).
+every unit gets its horizon from what the units ahead reported up to the previous sample
+(``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2)), then reports the guideway its
+controller used at its track position: its estimator's estimate, or, under perfect measurement,
+the true d_gw of p.
 Time is accounted separately for the plant, the controllers (the bank's
 call: solves plus, for a ``ProcessBank``, the pipe round trip) and the rest (measurement,
 recording: Python overhead). A Ctrl-C, a lost gap or a non-finite state stops the run and keeps
@@ -146,10 +148,11 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         -> the bank's controller inputs; default ``UnitIdentity`` (full state measurement and the
         sensor readings).
     preview : optional
-        ``reset()``, ``step(X, d_est) -> (n_units, N + 1, 2)`` (``VehiclePreview``): given the
-        magnets' track positions ``X`` [m] and the units' guideway estimates ``d_est`` [m] (the
-        d_gw of p), the stage-wise guideway of every unit; None: p held over the horizon.
-        Its time counts as "other".
+        ``reset()``, ``horizon(X, d) -> (n_units, N + 1, 2)`` and ``report(X, d_used)``
+        (``VehiclePreview``): given the magnets' track positions ``X`` [m] and the d_gw of p, the
+        stage-wise guideway of every unit; after the bank's step, the guideway each unit's
+        controller used (``STAT_LABELS`` ``guideway``: the estimator's where one runs). None: p
+        held over the horizon. Its time counts as "other".
     sensors : Sensors, optional
         The units' sensors; default from ``plant.params.sensors`` seeded with
         ``plant.params.scenario.seed``.
@@ -185,10 +188,13 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
             meas = observer.observe(t, signals)
             p = np.stack([m["d_gw"], np.zeros_like(m["d_gw"])], axis=1)
             if preview is not None:
-                P = preview.step(plant.track_positions(t), p[:, 0])
+                X_track = plant.track_positions(t)
+                P = preview.horizon(X_track, p[:, 0])
             t1 = time.perf_counter()
             U, stats = bank.step(t, meas, p) if P is None else bank.step(t, meas, p, P)
             t2 = time.perf_counter()
+            if preview is not None:  # what each unit's controller used: its estimate, or p
+                preview.report(X_track, stats[:, i_st["guideway"]])
             rec.append(gap=m["s"], gap_error=m["s"] - s_nom, z1ddot=m["z1ddot"], dz2=signals["dz2"],
                        current=m["I"], voltage=U, d_gw=m["d_gw"],
                        solve_time=stats[:, i_st["time_tot"]], wall_time=stats[:, i_st["wall"]],

@@ -3,7 +3,7 @@
 
 Per unit: ``gap``, ``gap_error``, ``z1ddot``, ``dz2``, ``current``, ``voltage``, ``d_gw``,
 ``solve_time``, ``wall_time``, ``solver_status``, ``sqp_iter``, ``fallback``, and the unit's
-estimates ``est_gap_error``, ``est_d_gw_dot``, ``est_F_d``, ``nees`` (NaN with full state
+estimates ``est_gap_error``, ``est_d_gw``, ``est_d_gw_dot``, ``est_F_d``, ``nees`` (NaN with full state
 measurement). Per section:
 ``z2ddot`` (car-body acceleration at the section centre, the study's comfort signal) and ``z2``.
 Coordinates: ``unit_x`` (offset of the magnet centre in the vehicle [m]), ``unit_section``.
@@ -32,6 +32,7 @@ UNIT_VARIABLES: dict[str, tuple[str, str, type]] = {
     "sqp_iter": ("1", "SQP iterations", np.int16),
     "fallback": ("1", "1 when the fallback (baseline) controller produced the input", np.int8),
     "est_gap_error": ("m", "estimated air gap error (NaN: full state measurement)", np.float32),
+    "est_d_gw": ("m", "estimated guideway position at the magnet", np.float32),
     "est_d_gw_dot": ("m/s", "estimated guideway rate at the magnet", np.float32),
     "est_F_d": ("N", "estimated disturbance force on the magnet, down positive", np.float32),
     "nees": ("1", "normalised estimation error squared of the unit's filter", np.float32),
