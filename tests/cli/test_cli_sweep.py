@@ -1,7 +1,13 @@
 """``maglev sweep``: a bad spec is exit 2 naming file and key; a sweep writes its table and a rerun
-skips what is done."""
+skips what is done; a sweep stopped by SIGTERM keeps the rows that came in."""
 
 from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 from cli_runner import run_cli
@@ -68,3 +74,32 @@ def test_reproduce_on_two_workers_writes_the_files_of_one_after_the_other(tmp_pa
     # an existing results file is refused before anything runs, as without --workers
     code, out = run_cli(*common, "--out", tmp_path / "par", "--workers", "2")
     assert code == 2 and "exists" in out, out
+
+
+@pytest.mark.acados
+def test_a_sweep_stopped_by_sigterm_keeps_its_rows_and_a_rerun_runs_only_the_rest(tmp_path):
+    spec = tmp_path / "sweep.toml"
+    spec.write_text(SPEC.replace('"scenario.seed" = [4]', '"scenario.seed" = [1, 2, 3, 4, 5, 6, 7, 8]')
+                    .replace("duration = 0.2", "duration = 0.4"))
+    table_file = tmp_path / "out" / "points.parquet"
+    proc = subprocess.Popen([sys.executable, "-m", "maglev.cli", "sweep", str(spec), "--out",
+                             str(tmp_path / "out"), "--workers", "1"], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
+    try:
+        deadline = time.monotonic() + 300
+        while not table_file.exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)  # the table is first written when the first row arrives
+        assert table_file.exists() and proc.poll() is None, "no row arrived before the sweep ended"
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, out
+    assert "stopped:" in out and "Traceback" not in out, out
+    kept = read_table(table_file)
+    assert 1 <= len(kept) < 8 and set(kept["status"]) == {"ok"}, kept
+    code, out = run_cli("sweep", spec, "--out", tmp_path / "out", "--workers", "1")
+    assert code == 0, out
+    assert f"ran {8 - len(kept)}, skipped {len(kept)}" in out, out
+    assert sorted(read_table(table_file)["scenario.seed"]) == list(range(1, 9))

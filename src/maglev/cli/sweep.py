@@ -34,7 +34,8 @@ def sweep(
     in DIR/points.parquet, written as rows arrive, and DIR/report.html (Pareto fronts of comfort
     against gap error). A rerun with the same --out skips finished points. Exit status 1 when a
     point failed, stopped early or crashed (its row says why)."""
-    from maglev.studies.sweep import load_spec, run_sweep
+    from maglev.studies.sweep import load_spec, read_table, run_sweep
+    from maglev.studies.sweep.engine import TABLE
 
     spec = load_spec(spec_file)
     output_folder(out)
@@ -57,8 +58,16 @@ def sweep(
             console.print(line, highlight=False, markup=False, soft_wrap=True)
 
     retry = ("crashed", "failed", "incomplete") if retry_failed else ("crashed",)
-    result = run_sweep(spec, out, workers=workers, scheduler=scheduler, retry=retry,
-                       progress=progress)
+    try:
+        result = run_sweep(spec, out, workers=workers, scheduler=scheduler, retry=retry,
+                           progress=progress)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: run_sweep has written the rows that came in
+        table = read_table(out / TABLE)
+        Console(stderr=True).print(
+            f"[yellow]stopped: {len(table)} rows in {out / TABLE}; a rerun with the same --out runs "
+            f"only the points still missing (exit status {RUN_FAILED})[/yellow]",
+            highlight=False, soft_wrap=True)
+        raise typer.Exit(RUN_FAILED) from None
     counts = ", ".join(f"{k} {v}" for k, v in result.counts.items() if v)
     console.print(f"ran {result.ran}, skipped {result.skipped} already in the table "
                   f"(of {n_tasks}){'; ' + counts if counts else ''}; wall {result.wall_s:.1f} s",
