@@ -153,6 +153,16 @@ def prediction_error(d_gw: np.ndarray, x: np.ndarray, speed: float, tau: np.ndar
             for j in (10, 25, 50)}
 
 
+def _weights(params, q: str | None):  # noqa: ANN001, ANN202
+    """``params`` with the ``multibody-study`` weights' Q replaced by ``q`` ("q1,q2,q3,q4,q5")."""
+    if not q:
+        return params
+    Q = [float(v) for v in q.split(",")]
+    w = params.controller.weights["multibody-study"]
+    return with_overrides(params, {"controller.weights.multibody-study.Q": Q,
+                                   "controller.weights.multibody-study.R": w.R})
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=2.0)
@@ -162,11 +172,23 @@ def main() -> None:
                     help="after none, comma-separated: vehicle, vehicle+span (the span "
                     "correction), replay, each optionally ':front+rear' etc. (the preview on "
                     "those sections' units only)")
+    ap.add_argument("--q", default=None, help="Q of the multibody-study weights for every ride, "
+                    "q1,q2,q3,q4,q5 (default the parameter set's)")
+    ap.add_argument("--preview-q", default=None, help="Q for the rides after none only")
+    ap.add_argument("--base-from", default=None, help="a JSON-lines output of this script whose "
+                    "none ride (same duration, preset and --q) to compare with, instead of riding "
+                    "it again (not with replay rides)")
     a = ap.parse_args()
-    params = with_overrides(load_params(), {"scenario.duration": a.duration})
+    params = _weights(with_overrides(load_params(), {"scenario.duration": a.duration}), a.q)
     delta = params.controller.delta
-    base = ride(params, a.preset, "none", a.workers)
-    _print("none", base, base, a)
+    if a.base_from:
+        row = next(r for r in map(json.loads, open(a.base_from)) if r["ride"] == "none")
+        base = {"gap_rmse_mm": np.array(row["gap_rmse_mm"]),
+                "z2ddot_rms": np.array(row["z2ddot_rms_sections"])}
+    else:
+        base = ride(params, a.preset, "none", a.workers)
+        _print("none", base, base, a)
+    params = _weights(params, a.preview_q)
     for name in a.rides.split(","):
         kind, _, only = name.partition(":")
         if kind == "replay":
@@ -185,7 +207,8 @@ def _print(name: str, r: dict, base: dict, a) -> None:  # noqa: ANN001
            "gap_rmse_ratio": (r["gap_rmse_mm"] / base["gap_rmse_mm"]).round(3).tolist(),
            "z2ddot_rms_sections": r["z2ddot_rms"].tolist(),
            "z2ddot_rms_ratio": (r["z2ddot_rms"] / base["z2ddot_rms"]).round(3).tolist()}
-    if name == "vehicle" and a.preset.startswith("C2M"):
+    row["q"], row["preview_q"] = a.q, None if name == "none" else a.preview_q
+    if name == "vehicle" and a.preset.startswith("C2M") and "reported" in base:
         delta = 1e-3
         row["prediction_error"] = prediction_error(base["d_gw"], base["x"], base["speed"],
                                                    np.arange(51) * delta, delta, base["reported"])

@@ -29,10 +29,10 @@ NODES = (10, 25, 50)
 
 
 def replay(d_gw: np.ndarray, told: np.ndarray, x: np.ndarray, speed: float, delta: float,
-           span: float | None, k0: int, k1: int) -> np.ndarray:
+           span: float | None, k0: int, k1: int, one_source: bool = False) -> np.ndarray:
     """Prediction errors [m] of shape (samples, units, len(NODES)) over samples k0 .. k1."""
     tau = np.arange(51) * delta
-    prev = VehiclePreview(tau, speed, span=span)
+    prev = VehiclePreview(tau, speed, span=span, one_source=one_source)
     offs = np.array(NODES)
     out = []
     for k in range(min(k1, d_gw.shape[0] - offs[-1])):
@@ -64,7 +64,9 @@ def main() -> None:
                       for k in range(k0, min(k1, d_gw.shape[0] - offs[-1]))])
     rows = {"constant": const,
             "vehicle": replay(d_gw, told, x, speed, delta, None, k0, k1),
-            "vehicle+span": replay(d_gw, told, x, speed, delta, span, k0, k1)}
+            "vehicle+span": replay(d_gw, told, x, speed, delta, span, k0, k1),
+            "one-source": replay(d_gw, told, x, speed, delta, None, k0, k1, True),
+            "one-source+span": replay(d_gw, told, x, speed, delta, span, k0, k1, True)}
     for name, e in rows.items():
         rms = np.sqrt(np.nanmean(e**2, axis=0)) * 1e6  # (units, nodes)
         print(json.dumps({"preview": name, "told": a.told, "t0": a.t0, "t1": a.t1,

@@ -299,13 +299,14 @@ class VehiclePreview:
     """
 
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
-                 span: float | None = None) -> None:
+                 span: float | None = None, one_source: bool = False) -> None:
         self.node_times = np.asarray(node_times, dtype=float)
         self.speed = float(speed)
         self.store = store or ProfileStore()
         if span is not None and not span > 0.0:
             raise ValueError(f"span must be > 0 m, got {span!r}")
         self.span = None if span is None else float(span)
+        self.one_source = bool(one_source)
         self._own: ProfileStore | None = None
         self.known_nodes = np.zeros(0, dtype=int)
         self.corrected_nodes = np.zeros(0, dtype=int)
@@ -319,8 +320,39 @@ class VehiclePreview:
         """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
         if self._own is None or self._own.n_reporters != n:
             reach = self.speed * float(self.node_times[-1])
-            self._own = ProfileStore(self.store.resolution, self.span + reach + 20.0, n)
+            self._own = ProfileStore(self.store.resolution, (self.span or 0.0) + reach + 20.0, n)
         return self._own
+
+    def sources(self, X: np.ndarray) -> np.ndarray:
+        """With ``one_source``: the unit whose own reports each unit reads, shape (n,): the
+        nearest unit ahead that has passed the whole horizon (reach plus two cells ahead), else
+        the front-most unit ahead of it; -1 for a unit with none ahead."""
+        X = np.asarray(X, dtype=float).ravel()
+        reach = self.speed * float(self.node_times[-1]) + 2.0 * self.store.resolution
+        ahead = X[None, :] - X[:, None]  # (i, j): how far unit j rides ahead of unit i
+        covers = np.where(ahead >= reach, ahead, np.inf)
+        nearest = np.argmin(covers, axis=1)
+        front = np.argmax(ahead, axis=1)
+        src = np.where(np.isfinite(covers.min(axis=1)), nearest, front)
+        return np.where(ahead[np.arange(X.size), src] > 0.0, src, -1)
+
+    def _one_source(self, X: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The horizon read from one unit's own reports (``sources``), span-corrected with the
+        two units' own reports one span earlier when ``span`` is set (all of a unit's known
+        horizon, or none of it)."""
+        own = self._own
+        if own is None:
+            return np.full(pos.shape, np.nan), np.zeros(pos.shape, dtype=bool)
+        src = self.sources(X)[:, None]
+        stored, known = own.lookup(pos, src)
+        prefix = np.cumprod(known, axis=1).astype(bool)
+        if self.span is not None:
+            mine, ok_m = own.lookup(pos - self.span, np.arange(pos.shape[0])[:, None])
+            theirs, ok_t = own.lookup(pos - self.span, src)
+            whole = np.all((ok_m & ok_t) | ~prefix, axis=1, keepdims=True) & prefix
+            stored = np.where(whole, stored + mine - theirs, stored)
+            self.corrected_nodes = whole.sum(axis=1)
+        return stored, known
 
     def _span_corrected(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The stored guideway at node positions ``pos`` (n, N + 1) [m] with the span correction
@@ -356,6 +388,10 @@ class VehiclePreview:
         X = np.asarray(X, dtype=float).ravel()
         d_anchor = np.asarray(d_anchor, dtype=float).ravel()
         pos = X[:, None] + self.speed * self.node_times[None, :]
+        if self.one_source:
+            stored, known = self._one_source(X, pos)
+            self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
+            return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
         stored, known = self.store.lookup(pos)
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
         if self.span is not None:  # a unit's whole known horizon corrected, or none of it
@@ -373,7 +409,7 @@ class VehiclePreview:
         sample, so that a unit's own reports, with its own estimation error, never enter its own
         horizon: it reads only the units ahead."""
         self.store.report(X, d_est)
-        if self.span is not None:
+        if self.span is not None or self.one_source:
             self._own_profiles(np.asarray(X).size).report(X, d_est)
 
     def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
