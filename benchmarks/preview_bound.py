@@ -15,7 +15,8 @@ the shipped parameters (the EKF estimates each unit's state and guideway):
   replayed). No vehicle can know this; it bounds what the vehicle preview could reach;
 * any of them with ``:front``, ``:middle``, ``:rear`` or a ``+``-joined list (``vehicle:front+rear``):
   that preview on those sections' units only, the others on the constant guideway: which units'
-  previews move which car body.
+  previews move which car body;
+* ``vehicle*0.5`` (or any gain): the vehicle preview's increments ahead scaled by that gain.
 
 Prints one JSON line per ride: gap RMSE per unit [mm] and car-body RMS acceleration per section
 [m/s^2] after the first 0.5 s, the ratios to ``none``, and the vehicle preview's prediction error
@@ -83,6 +84,26 @@ class Masked:
         self.inner.report(X, d_used)
 
 
+class Scaled:
+    """A preview whose increments ahead are scaled by ``gain`` (0: the constant guideway)."""
+
+    def __init__(self, inner, gain: float) -> None:  # noqa: ANN001
+        self.inner, self.gain = inner, float(gain)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
+        P = self.inner.horizon(X, d_anchor)
+        d0 = np.asarray(d_anchor)[:, None]
+        P[:, :, 0] = d0 + self.gain * (P[:, :, 0] - d0)
+        P[:, :, 1] *= self.gain
+        return P
+
+    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
+        self.inner.report(X, d_used)
+
+
 SECTION_UNITS = {"front": np.arange(0, 16), "middle": np.arange(16, 32),
                  "rear": np.arange(32, 48)}
 
@@ -99,12 +120,15 @@ def ride(params, preset: str, preview, workers: int) -> dict:  # noqa: ANN001
     try:
         if isinstance(preview, str) and preview.startswith("vehicle"):
             name, _, only = preview.partition(":")
+            name, _, gain = name.partition("*")
             over = {"controller.preview": "vehicle",
                     "preview.vehicle_span_correction": name == "vehicle+span"}
             x = plant.vehicle.layout.x_magnet
             preview = preview_source(with_overrides(params, over), bank.node_times, profile=None,
                                      flexible=True, n_units=plant.n_units,
                                      extent=float(x.max() - x.min()))
+            if gain:
+                preview = Scaled(preview, float(gain))
             if only:
                 preview = Masked(preview, units_of(only))
         elif preview == "none":

@@ -177,11 +177,11 @@ def _sag(s, r):
     return 1e-3 * np.sin(np.pi * s / SPAN) ** 2 * (1.0 - np.exp(-np.maximum(r, 0.0) / 5.0))
 
 
-def _ride_flexible(n_samples, span):
+def _ride_flexible(n_samples, span, one_source=False):
     """Eight units in a row over identical flexible girders plus a rigid irregularity; returns the
     preview, the last sample's positions, horizons, and the guideway each unit will meet."""
     r_units = 1.548 * np.arange(8)  # how far behind the front each unit rides [m]
-    prev = VehiclePreview(TAU, V, span=span)
+    prev = VehiclePreview(TAU, V, span=span, one_source=one_source)
     for k in range(n_samples):
         front = 10.0 + V * DELTA * k
         X = front - r_units
@@ -203,6 +203,16 @@ def test_span_correction_predicts_a_repeating_girder_deflection_the_unit_ahead_d
     # the plain store hands on the sag under the unit ahead
     plain_err = np.abs(plain[6:, :, 0] - plain[6:, :1, 0] - truth).max()
     assert plain_err > 5 * 2 * INTERP  # 43 um
+
+
+def test_one_source_reads_the_nearest_unit_ahead_that_passed_the_whole_horizon():
+    prev = VehiclePreview(TAU, V, one_source=True)
+    X = 100.0 - 1.548 * np.arange(10)  # 8.33 m of horizon: six units (9.29 m) ahead cover it
+    np.testing.assert_array_equal(prev.sources(X), [-1, 0, 0, 0, 0, 0, 0, 1, 2, 3])
+    prev, X, P, met = _ride_flexible(400, SPAN, one_source=True)
+    assert np.all(prev.known_nodes[6:] == TAU.size) and np.all(prev.corrected_nodes[6:] == TAU.size)
+    np.testing.assert_allclose(P[6:, :, 0] - P[6:, :1, 0], met[6:] - met[6:, :1], rtol=0,
+                               atol=2 * INTERP)
 
 
 def test_span_correction_falls_back_to_the_plain_store_before_a_span_has_passed():
