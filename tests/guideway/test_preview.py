@@ -215,6 +215,28 @@ def test_one_source_reads_the_nearest_unit_ahead_that_passed_the_whole_horizon()
                                atol=2 * INTERP)
 
 
+def test_smoothed_reports_have_no_lag_in_position_and_less_noise_in_the_rates():
+    # a moving average of the last M estimates reported at the mean of their positions: a linear
+    # profile is stored exactly (centred: no lag), white estimation noise shrinks in the rates
+    rng = np.random.default_rng(4)
+    x_units = 100.0 - 1.548 * np.arange(8)
+
+    def ride(smoothing, noise):
+        prev = VehiclePreview(TAU, V, one_source=True, smoothing=smoothing)
+        for k in range(300):
+            X = x_units + V * DELTA * k
+            P = prev.horizon(X, 1e-4 * X)
+            prev.report(X, 1e-4 * X + noise * rng.standard_normal(X.size))
+        return P
+
+    P = ride(20, 0.0)
+    # the reports lag 9.5 samples (1.6 m) behind: the seventh unit behind covers the horizon
+    np.testing.assert_allclose(P[7:, :-1, 1], 1e-4 * V, rtol=1e-9)  # the rate of the ramp
+    noisy, smooth = ride(1, 1e-5), ride(20, 1e-5)
+    spread = [np.std(P[7:, :-1, 1] - 1e-4 * V) for P in (noisy, smooth)]
+    assert spread[1] < spread[0] / 5  # sqrt(2) sigma / dt per interval, against about 1 / M of it
+
+
 def test_span_correction_falls_back_to_the_plain_store_before_a_span_has_passed():
     prev, _, P, _ = _ride_flexible(100, SPAN)  # 17 m: no unit has a report one span back
     assert np.all(prev.corrected_nodes == 0)

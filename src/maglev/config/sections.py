@@ -237,6 +237,13 @@ class PreviewParams(Section):
         False, description="vehicle preview on flexible girders: correct what the unit ahead "
         "reported by the difference of the two units' own reports one girder span earlier "
         "(``VehiclePreview`` with ``span``)")
+    vehicle_one_source: bool = Field(
+        True, description="vehicle preview: every unit reads one unit's reports (the nearest "
+        "ahead that passed its whole horizon) instead of the most recent report of each track "
+        "position (``VehiclePreview`` with ``one_source``)")
+    vehicle_smoothing: int = Field(
+        20, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
+        "this many guideway estimates, at the mean of their positions [samples]")
 
 
 class ScenarioParams(Section):

@@ -271,6 +271,14 @@ class VehiclePreview:
         horizon's reach).
     span : float, optional
         Girder span L [m] of flexible girders, for the span correction (see Notes); None: none.
+    one_source : bool
+        Every unit reads the reports of one unit (``sources``: the nearest ahead that has passed
+        its whole horizon) instead of the most recent report of each cell: the horizon then has
+        no steps where two reporters' estimation offsets meet.
+    smoothing : int
+        Each unit reports the mean of its last ``smoothing`` estimates at the mean of their
+        positions (a moving average along the track, centred, so without a lag in position):
+        the estimates' sample-to-sample noise would otherwise become noise in the rates.
 
     Attributes
     ----------
@@ -299,7 +307,7 @@ class VehiclePreview:
     """
 
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
-                 span: float | None = None, one_source: bool = False) -> None:
+                 span: float | None = None, one_source: bool = False, smoothing: int = 1) -> None:
         self.node_times = np.asarray(node_times, dtype=float)
         self.speed = float(speed)
         self.store = store or ProfileStore()
@@ -307,6 +315,11 @@ class VehiclePreview:
             raise ValueError(f"span must be > 0 m, got {span!r}")
         self.span = None if span is None else float(span)
         self.one_source = bool(one_source)
+        if smoothing < 1:
+            raise ValueError(f"smoothing must be >= 1 sample, got {smoothing!r}")
+        self.smoothing = int(smoothing)
+        self._recent: list[tuple[np.ndarray, np.ndarray]] = []
+        self._lag = 0.0
         self._own: ProfileStore | None = None
         self.known_nodes = np.zeros(0, dtype=int)
         self.corrected_nodes = np.zeros(0, dtype=int)
@@ -315,6 +328,8 @@ class VehiclePreview:
         """Forget the reports (before a ride)."""
         self.store.reset()
         self._own = None
+        self._recent = []
+        self._lag = 0.0
 
     def _own_profiles(self, n: int) -> ProfileStore:
         """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
@@ -325,10 +340,11 @@ class VehiclePreview:
 
     def sources(self, X: np.ndarray) -> np.ndarray:
         """With ``one_source``: the unit whose own reports each unit reads, shape (n,): the
-        nearest unit ahead that has passed the whole horizon (reach plus two cells ahead), else
-        the front-most unit ahead of it; -1 for a unit with none ahead."""
+        nearest unit ahead whose reports cover the whole horizon (its reach, two cells and how far
+        smoothed reports lag behind the unit), else the front-most unit ahead of it; -1 for a
+        unit with none ahead."""
         X = np.asarray(X, dtype=float).ravel()
-        reach = self.speed * float(self.node_times[-1]) + 2.0 * self.store.resolution
+        reach = self.speed * float(self.node_times[-1]) + 2.0 * self.store.resolution + self._lag
         ahead = X[None, :] - X[:, None]  # (i, j): how far unit j rides ahead of unit i
         covers = np.where(ahead >= reach, ahead, np.inf)
         nearest = np.argmin(covers, axis=1)
@@ -408,9 +424,21 @@ class VehiclePreview:
         perfect measurement, its estimator's otherwise). Call it after ``horizon`` of the same
         sample, so that a unit's own reports, with its own estimation error, never enter its own
         horizon: it reads only the units ahead."""
+        X = np.asarray(X, dtype=float).ravel()
+        d_est = np.asarray(d_est, dtype=float).ravel()
+        if self.smoothing > 1:  # the mean of the last M reports, at the mean of their positions
+            self._recent.append((X.copy(), d_est.copy()))
+            if len(self._recent) > self.smoothing:
+                self._recent.pop(0)
+            if len(self._recent) < self.smoothing:
+                return
+            X_now = X
+            X = np.mean([r[0] for r in self._recent], axis=0)
+            d_est = np.mean([r[1] for r in self._recent], axis=0)
+            self._lag = float(np.nanmax(np.abs(X_now - X), initial=0.0))
         self.store.report(X, d_est)
         if self.span is not None or self.one_source:
-            self._own_profiles(np.asarray(X).size).report(X, d_est)
+            self._own_profiles(X.size).report(X, d_est)
 
     def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
         """``horizon(X, d_est)``, then ``report(X, d_est)``: one call per sample where the

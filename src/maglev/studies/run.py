@@ -197,8 +197,10 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
     if source == "vehicle":
         reach = speed * float(node_times[-1])
         correct = flexible and params.preview.vehicle_span_correction
+        pv = params.preview
         return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0),
-                              span=params.guideway.span if correct else None)
+                              span=params.guideway.span if correct else None,
+                              one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
