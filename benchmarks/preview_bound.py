@@ -1,7 +1,7 @@
 """What a perfect preview would give the multibody study, against the vehicle preview and none.
 
     python benchmarks/preview_bound.py [--duration 2] [--preset C2M-RTI] [--workers 2]
-        [--rides vehicle,replay]
+        [--rides vehicle,replay] [--set KEY=VALUE ...]
 
 Rides of the multibody study (48 units, flexible girders, 600 km/h), same preset and weights, on
 the shipped parameters (the EKF estimates each unit's state and guideway):
@@ -202,8 +202,18 @@ def main() -> None:
     ap.add_argument("--base-from", default=None, help="a JSON-lines output of this script whose "
                     "none ride (same duration, preset and --q) to compare with, instead of riding "
                     "it again (not with replay rides)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a parameter override for every ride (JSON value, else a string), e.g. "
+                    "estimation.method=perfect; repeatable")
     a = ap.parse_args()
-    params = _weights(with_overrides(load_params(), {"scenario.duration": a.duration}), a.q)
+    over = {"scenario.duration": a.duration}
+    for item in a.set:
+        key, _, value = item.partition("=")
+        try:
+            over[key] = json.loads(value)
+        except json.JSONDecodeError:
+            over[key] = value
+    params = _weights(with_overrides(load_params(), over), a.q)
     delta = params.controller.delta
     if a.base_from:
         row = next(r for r in map(json.loads, open(a.base_from)) if r["ride"] == "none")

@@ -6,10 +6,11 @@ Replays the preview's store over the record of a ride (no controller runs): ever
 reads its horizon (C2M's 50 nodes of 1 ms), then reports ``d_gw`` (``--told truth``) or its
 recorded estimate ``est_d_gw`` (``--told estimate``, what the loop tells the store with the EKF);
 the horizon's guideway at nodes 10, 25 and 50 is compared with the true ``d_gw`` the unit met that
-much later. Printed per unit (RMS over ``[t0, t1]`` [um]): the constant guideway (the paper), the
-plain vehicle preview, and the vehicle preview with the span correction (``VehiclePreview`` with
-``span``). Horizons are anchored at the true d_gw, so the error is that of the increments ahead,
-which is what a controller uses (its model takes only the rates).
+much later, and the horizon's 50 interval rates with the true ones. Printed per unit (RMS over
+``[t0, t1]``, positions [um], rates [mm/s]): the constant guideway (the paper) and the stores of
+``variants`` (``VehiclePreview`` options: shared or one source, span correction, smoothing).
+Horizons are anchored at the true d_gw, so the error is that of the increments ahead, which is
+what a controller uses (its model takes only the rates).
 
 The ride's controllers did not see these previews; the girders deflect under the vehicle almost the
 same under any of them, so this measures the prediction, not its effect on the ride.
@@ -29,19 +30,30 @@ NODES = (10, 25, 50)
 
 
 def replay(d_gw: np.ndarray, told: np.ndarray, x: np.ndarray, speed: float, delta: float,
-           span: float | None, k0: int, k1: int, one_source: bool = False) -> np.ndarray:
-    """Prediction errors [m] of shape (samples, units, len(NODES)) over samples k0 .. k1."""
+           k0: int, k1: int, **options) -> tuple[np.ndarray, np.ndarray]:
+    """Prediction errors over samples k0 .. k1 of a ``VehiclePreview(**options)``: of the
+    positions at ``NODES`` [m], shape (samples, units, len(NODES)), and of the 50 interval rates
+    [m/s], shape (samples, units, 50)."""
     tau = np.arange(51) * delta
-    prev = VehiclePreview(tau, speed, span=span, one_source=one_source)
+    prev = VehiclePreview(tau, speed, **options)
     offs = np.array(NODES)
-    out = []
-    for k in range(min(k1, d_gw.shape[0] - offs[-1])):
+    pos, rate = [], []
+    for k in range(min(k1, d_gw.shape[0] - offs[-1] - 1)):
         X = x + speed * k * delta
         P = prev.horizon(X, d_gw[k])
         prev.report(X, told[k])
         if k >= k0:
-            out.append(P[:, offs, 0] - d_gw[k + offs].T)
-    return np.array(out)
+            pos.append(P[:, offs, 0] - d_gw[k + offs].T)
+            rate.append(P[:, :50, 1] - (d_gw[k + 1:k + 51] - d_gw[k:k + 50]).T / delta)
+    return np.array(pos), np.array(rate)
+
+
+def variants(span: float) -> dict[str, dict]:
+    """The stores compared: name -> ``VehiclePreview`` options."""
+    return {"vehicle": {}, "vehicle+span": {"span": span}, "one-source": {"one_source": True},
+            "one-source+span": {"one_source": True, "span": span},
+            **{f"one-source~{m}": {"one_source": True, "smoothing": m} for m in (10, 20, 40)},
+            "one-source+span~20": {"one_source": True, "span": span, "smoothing": 20}}
 
 
 def main() -> None:
@@ -60,18 +72,18 @@ def main() -> None:
     x = ds["unit_x"].values.astype(float)
     k0 = int(round(a.t0 / delta))
     offs = np.array(NODES)
-    const = np.array([d_gw[k][:, None] - d_gw[k + offs].T
-                      for k in range(k0, min(k1, d_gw.shape[0] - offs[-1]))])
-    rows = {"constant": const,
-            "vehicle": replay(d_gw, told, x, speed, delta, None, k0, k1),
-            "vehicle+span": replay(d_gw, told, x, speed, delta, span, k0, k1),
-            "one-source": replay(d_gw, told, x, speed, delta, None, k0, k1, True),
-            "one-source+span": replay(d_gw, told, x, speed, delta, span, k0, k1, True)}
-    for name, e in rows.items():
+    ks = range(k0, min(k1, d_gw.shape[0] - offs[-1] - 1))
+    const = (np.array([d_gw[k][:, None] - d_gw[k + offs].T for k in ks]),
+             np.array([-(d_gw[k + 1:k + 51] - d_gw[k:k + 50]).T / delta for k in ks]))
+    rows = {"constant": const, **{name: replay(d_gw, told, x, speed, delta, k0, k1, **opt)
+                                  for name, opt in variants(span).items()}}
+    for name, (e, r) in rows.items():
         rms = np.sqrt(np.nanmean(e**2, axis=0)) * 1e6  # (units, nodes)
+        rate = np.sqrt(np.nanmean(r**2, axis=(0, 2))) * 1e3  # (units,)
         print(json.dumps({"preview": name, "told": a.told, "t0": a.t0, "t1": a.t1,
                           **{f"node{n}_um": rms[:, j].round(1).tolist()
-                             for j, n in enumerate(NODES)}}), flush=True)
+                             for j, n in enumerate(NODES)},
+                          "rate_mm_s": rate.round(1).tolist()}), flush=True)
 
 
 if __name__ == "__main__":
