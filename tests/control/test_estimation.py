@@ -114,7 +114,7 @@ def test_a_constant_load_mismatch_leaves_no_steady_gap_error():
         if offset_free:
             F_true = 0.25 * PARAMS.vehicle.m2 * PARAMS.vehicle.g
             # the estimated disturbance is the extra weight of the body (level-controlled springs),
-            # 2 % high: the current sensor's 0.05 A bias, which the filter does not model
+            # 2 % high: the current sensor's 0.05 A bias, which the filter does not estimate
             assert float(ds["est_F_d"].values[-1]) == pytest.approx(F_true, rel=0.05)
             assert {f"est_{n}" for n in ("z1dot", "d_gw_dot", "F_d")} <= set(ds.data_vars)
     # 5 um: half the gap sensor's noise; without the target the nominal current reference
@@ -129,5 +129,52 @@ def test_nees_is_taken_over_the_states_a_simulation_knows():
     truth = {name: float(est.estimate[est.ekf.aug.index[name]]) for name in NEES_LABELS}
     rep = est.report(truth)
     assert rep["nees"] == pytest.approx(0.0, abs=1e-12)  # no error, no NEES
-    truth["ds"] += 3.0 * np.sqrt(est.ekf.P[0, 0])
+    truth["ds"] += 3.0 * np.sqrt(est.ekf.P_consider[0, 0])
     assert est.report(truth)["nees"] >= 9.0 - 1e-9  # at least the 3-sigma error's own share
+
+
+def _at_rest_with_offset_sensors(params, samples: int = 3000):  # noqa: ANN001, ANN202
+    """A unit at rest at its equilibrium read by sensors with the shipped offsets and noise: the
+    estimator after ``samples`` samples, and its mean NEES against the truth over the last
+    second with the consider covariance and with the filter's own."""
+    est = _estimator("C2M", params)
+    ekf, aug = est.ekf, est.ekf.aug
+    h = ca.Function("h", [aug._xa, aug._U], [aug.h])
+    truth = aug.nominal()
+    offset = np.array([sn.bias for sn in params.sensors.by_signal()[: aug.m]])
+    y_true = np.asarray(h(truth, est.model.U_nom), float).ravel() + offset
+    ekf.start(truth)
+    rng = np.random.default_rng(5)
+    true = {name: float(truth[aug.index[name]]) for name in est.nees_labels}
+    nees = {True: [], False: []}
+    for k in range(samples):
+        ekf.update(y_true + np.sqrt(ekf.R) * rng.standard_normal(aug.m), est.model.U_nom)
+        if k >= samples - 1000:
+            for consider in nees:
+                nees[consider].append(est.nees(true, consider=consider))
+    return est, {c: float(np.mean(v)) for c, v in nees.items()}
+
+
+def test_the_consider_covariance_carries_the_sensor_offsets_the_filter_ignores():
+    """At rest on offset sensors (gap 10 um, current 0.05 A) the NEES against the truth with the
+    filter's own covariance is above the chi-square 95 % band; with the consider covariance,
+    which carries the offsets it ignores, it is inside. The estimate is the same either way."""
+    from scipy.stats import chi2
+
+    est, nees = _at_rest_with_offset_sensors(PARAMS)
+    dof = len(est.nees_labels)
+    lo, hi = chi2.ppf(0.025, dof), chi2.ppf(0.975, dof)
+    assert lo < nees[True] < hi
+    assert nees[False] > hi
+    # the offsets' own block is their prior (they are never estimated), and the estimated states
+    # know they are correlated with them (the gap's error, truth - estimate, is -bs)
+    n = est.ekf.aug.n
+    Pc = est.ekf.P_consider
+    np.testing.assert_allclose(np.diag(Pc)[n:], [PARAMS.estimation.gap_offset_std**2,
+                                                 PARAMS.estimation.current_offset_std**2])
+    assert -Pc[est.ekf.aug.index["ds"], n] > 0.5 * PARAMS.estimation.gap_offset_std**2
+    blind = with_overrides(PARAMS, {"estimation.gap_offset_std": 0.0,
+                                    "estimation.current_offset_std": 0.0})
+    est0, _ = _at_rest_with_offset_sensors(blind)
+    np.testing.assert_array_equal(est0.ekf.x, est.ekf.x)
+    np.testing.assert_array_equal(est0.ekf.P, est.ekf.P)

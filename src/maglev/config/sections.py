@@ -440,6 +440,15 @@ class EstimationParams(Section):
     acceleration_model_std: float = Field(
         0.3, ge=0.0, le=100.0, description="the control model's error on the accelerations the "
         "accelerometers read (vibration modes it does not have), added to their noise [m/s^2]")
+    gap_integral_time: float = Field(
+        0.0, ge=0.0, le=1e3, description="integral action on the estimated gap error for the "
+        "offset-free targets, time constant [s] (0: none; the disturbance force alone)")
+    gap_offset_std: float = Field(
+        1e-5, ge=0.0, le=1e-3, description="the gap sensor's offset as the filter's designer knows "
+        "it, std for the consider covariance (not estimated: nothing observes it) [m]")
+    current_offset_std: float = Field(
+        0.05, ge=0.0, le=10.0, description="the current sensor's offset as the filter's designer "
+        "knows it, std for the consider covariance (not estimated) [A]")
     velocity_psd: float = Field(1e-4, ge=0.0, le=1e3, description="model error on the magnet's "
                                 "and the body's velocity, spectral density [m^2/s^3]")
     current_psd: float = Field(1e-2, ge=0.0, le=1e6, description="model error on each electrical "

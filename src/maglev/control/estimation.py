@@ -34,6 +34,20 @@ relative positions and accelerations are measured), and only the guideway's boun
 fixed to the ground) tells the two apart. A leaky random walk of the rate alone (first order) was
 too weak for that: it left a constant 14 mm/s error on every velocity after 2 s of the ride.
 
+Consider covariance: the gap sensor's offset bs is observable by nothing (the controllers hold
+the measured gap), the current sensor's bI only weakly (through the coil's voltage equation).
+Neither is a state: estimated, bI ran away in the 48-unit vehicle's start-up transient (-6.7 A in
+30 ms, levitation lost); as Schmidt consider states (covariance carried, gain rows zero) the
+estimated force F_d became unbiased while the estimated current stayed 0.05 A high, which gave
+the controller's model a 150 N force excess and the gap a +20 um offset. The filter therefore
+ignores them, as before (its F_d absorbs bI's force, consistently with the current it reads),
+and carries beside its own covariance P the true error covariance of this filter when the
+readings carry constant offsets of std ``consider_std`` (a consider analysis): the state
+[truth - estimate; bs; bI], propagated with [A, 0; 0, I] and corrected with the filter's own
+gain [K; 0] and the measurement matrix [H, D] (D puts bs on the gap row, bI on the current row),
+Joseph form (exact for any gain). The estimate and the gain are the filter's; only this covariance differs
+from P, and the NEES against the truth is taken with it (``consider=False``: with P).
+
 Discretisation: the applied voltage is held over the sample, RK4 with the control model's step
 limit (the fast coil mode of the eddy-current magnet needs 2 steps per 1 ms), the Jacobian by
 algorithmic differentiation of that RK4 map, the process noise Q_d by Van Loan's block exponential
@@ -68,6 +82,10 @@ MEASURED = SensorsParams.SIGNALS
 
 MEASURED_KEYS = SensorsParams.KEYS
 """The loops' names of the sensed signals (beside the true ones in the measurement)."""
+
+CONSIDER_LABELS = ("bs", "bI")
+"""The sensor offsets of the consider covariance (gap [m], current [A]): in
+``ExtendedKalmanFilter.P_consider`` after the filter's states, never in its estimate."""
 
 NEES_LABELS = ("ds", "dz2", "z1dot", "z2dot", "dI", "d_gw_dot")
 """States whose truth a simulation knows in the controller's coordinates: the NEES is taken over
@@ -128,6 +146,9 @@ class AugmentedModel:
         The sensors it uses (``MEASURED``, without the car body's for a single-mass model).
     n, m : int
         State and measurement dimensions.
+    consider_matrix : numpy.ndarray, shape (m, len(CONSIDER_LABELS))
+        D: how the sensor offsets of ``CONSIDER_LABELS`` enter the readings (1 on the gap and the
+        current rows).
     """
 
     def __init__(self, model: ControlModel, tuning: FilterTuning, delta: float) -> None:
@@ -164,6 +185,10 @@ class AugmentedModel:
         if two_mass:
             h += [yl["dz2"] - yl["s"] + xa[self.index["b3"]], yl["z2ddot"] + xa[self.index["b2"]]]
         self.h = ca.vertcat(*h)
+        D = np.zeros((self.m, len(CONSIDER_LABELS)))
+        D[self.measured.index("s"), 0] = 1.0
+        D[self.measured.index("I"), 1] = 1.0
+        self.consider_matrix = D
         # continuous process-noise intensities per state
         q = np.zeros(self.n)
         for name in ("z1dot", "z2dot"):
@@ -229,6 +254,9 @@ class ExtendedKalmanFilter:
         Measurement noise variances of ``aug.measured`` [SI^2] (at least ``R_FLOOR``).
     P0 : numpy.ndarray, shape (n,)
         Initial standard deviations of the filter state [SI].
+    consider_std : numpy.ndarray, shape (len(CONSIDER_LABELS),), optional
+        Standard deviations of the sensor offsets the filter ignores (gap [m], current [A]) for
+        its consider covariance (default zeros: ``P_consider`` is P with zero rows appended).
 
     Attributes
     ----------
@@ -236,21 +264,32 @@ class ExtendedKalmanFilter:
         The estimate after the last correction (None before the first).
     P : numpy.ndarray, shape (n, n)
         Its covariance (a view of the flat, column-major buffer the compiled step works on).
+    P_consider : numpy.ndarray, shape (n + 2, n + 2)
+        The covariance of [truth - estimate; bs; bI] when the readings carry the offsets of
+        ``consider_std`` (the module's "consider covariance").
     nis : float
         Normalised innovation squared of the last correction.
     """
 
-    def __init__(self, aug: AugmentedModel, R: np.ndarray, P0: np.ndarray) -> None:
+    def __init__(self, aug: AugmentedModel, R: np.ndarray, P0: np.ndarray,
+                 consider_std: np.ndarray | None = None) -> None:
         self.aug = aug
         n, m = aug.n, aug.m
+        nc = len(CONSIDER_LABELS)
         # a perfect sensor (no noise, no quantisation) still gets a variance of (1e-9 SI)^2, so
         # that the innovation covariance stays invertible
         self.R = np.maximum(np.asarray(R, float).reshape(m), R_FLOOR)
         self.P0 = np.diag(np.asarray(P0, float).reshape(n) ** 2)
         self.Qd = aug.discrete_process_noise()
+        c_std = np.zeros(nc) if consider_std is None else np.asarray(consider_std, float).reshape(nc)
+        self.consider_std = c_std
+        self.Pc0 = np.zeros((n + nc, n + nc))
+        self.Pc0[:n, :n] = self.P0
+        self.Pc0[n:, n:] = np.diag(c_std**2)
         sym = aug.symbol_type
         x, U = aug._xa, aug._U
         P = sym.sym("P", n, n)
+        Pc = sym.sym("Pc", n + nc, n + nc)
         y, mask = sym.sym("y", m), sym.sym("mask", m)
         phi, A = aug.transition()
         # prediction, then the correction at the predicted state
@@ -268,7 +307,17 @@ class ExtendedKalmanFilter:
         Pu = 0.5 * (Pu + Pu.T)
         xu = phi + K @ innov
         nis = ca.dot(innov, ca.solve(S, innov))
-        step = ca.Function("ekf_step", [x, P, y, mask, U], [xu, Pu, nis, innov])
+        # consider covariance: [x error; offsets] with the filter's own gain (Joseph form)
+        Ac = ca.diagcat(A, ca.DM.eye(nc))
+        Qc = ca.DM.zeros(n + nc, n + nc)
+        Qc[:n, :n] = ca.DM(self.Qd)
+        Pcp = Ac @ Pc @ Ac.T + Qc
+        Hc = ca.horzcat(H, ca.diag(mask) @ ca.DM(aug.consider_matrix))
+        Kc = ca.vertcat(K, ca.DM.zeros(nc, m))
+        IKHc = ca.DM.eye(n + nc) - Kc @ Hc
+        Pcu = IKHc @ Pcp @ IKHc.T + Kc @ R_eff @ Kc.T
+        Pcu = 0.5 * (Pcu + Pcu.T)
+        step = ca.Function("ekf_step", [x, P, Pc, y, mask, U], [xu, Pu, Pcu, nis, innov])
         self._step = compile_function(step, folder="estimators")
         self.reset()
 
@@ -276,6 +325,7 @@ class ExtendedKalmanFilter:
         """Forget the estimate: the next ``update`` starts from its measurement."""
         self.x: np.ndarray | None = None
         self._P = self.P0.ravel(order="F").copy()
+        self._Pc = self.Pc0.ravel(order="F").copy()
         self.nis = float("nan")
         self.innovation = np.full(self.aug.m, np.nan)
 
@@ -285,18 +335,26 @@ class ExtendedKalmanFilter:
         n = self.aug.n
         return self._P.reshape(n, n, order="F")
 
+    @property
+    def P_consider(self) -> np.ndarray:
+        """Consider covariance of [truth - estimate; bs; bI], shape (n + 2, n + 2)."""
+        k = self.aug.n + len(CONSIDER_LABELS)
+        return self._Pc.reshape(k, k, order="F")
+
     def start(self, x0: np.ndarray) -> None:
         """Set the estimate to ``x0`` (n,) with the initial covariance."""
         self.x = np.asarray(x0, float).copy()
         self._P = self.P0.ravel(order="F").copy()
+        self._Pc = self.Pc0.ravel(order="F").copy()
 
     def update(self, y: np.ndarray, U_prev: float) -> np.ndarray:
         """Predict over the last sample (voltage ``U_prev`` [V] held) and correct with ``y`` (m,);
         NaN entries of ``y`` are treated as missing. Returns the estimate (n,)."""
         y = np.asarray(y, float)
         mask = np.isfinite(y).astype(float)
-        x, P, nis, innov = self._step(self.x, self._P, np.where(mask > 0, y, 0.0), mask, U_prev)
-        self.x, self._P = x, P
+        x, P, Pc, nis, innov = self._step(self.x, self._P, self._Pc, np.where(mask > 0, y, 0.0),
+                                          mask, U_prev)
+        self.x, self._P, self._Pc = x, P, Pc
         self.nis, self.innovation = float(nis[0]), innov
         return x
 
@@ -332,6 +390,54 @@ class OffsetFreeTarget:
         return out
 
 
+class GapIntegral:
+    """Slow integral action on the estimated gap error, added to the force the targets are for.
+
+    The disturbance force F_d makes a constant load mismatch offset-free at a steady state. A
+    magnet that never comes to rest (the guideway keeps its gap oscillating, 0.3 mm rms in the
+    48-unit vehicle) has no steady state: its mean force balances at a mean gap that the
+    nonlinear force and the controller's trade-offs set a few hundredths of a millimetre off
+    s_nom, unit by unit, and F_d, which explains accelerations, does not see it. This integral
+    does: each sample
+
+        F_i <- clip(F_i + delta * K ds_est / T_i, -limit, +limit),   K = 2 load / s_nom
+
+    (K: the magnet's force per metre of gap at the working point), and the controller gets
+    F_d + F_i in its model and its targets, so a mean gap error below s_nom (ds < 0) lowers
+    the current until the mean estimated gap is s_nom.
+
+    Parameters
+    ----------
+    load : float
+        Static load (m1 + m2) g of the model [N].
+    s_nom : float
+        Nominal gap [m].
+    time_constant : float
+        T_i [s], > 0.
+    delta : float
+        Sampling period [s].
+    limit : float
+        Bound on |F_i| [N] (anti-windup for the start-up transient).
+    """
+
+    def __init__(self, load: float, s_nom: float, time_constant: float, delta: float,
+                 limit: float) -> None:
+        if not time_constant > 0.0:
+            raise ValueError(f"time_constant must be > 0, got {time_constant}")
+        self.gain = float(delta) * 2.0 * float(load) / float(s_nom) / float(time_constant)
+        self.limit = float(limit)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to zero."""
+        self.force = 0.0
+
+    def __call__(self, ds: float) -> float:
+        """F_i [N] after this sample's estimated gap deviation ``ds`` [m]."""
+        self.force = min(max(self.force + self.gain * ds, -self.limit), self.limit)
+        return self.force
+
+
 class KalmanEstimator:
     """What a control unit knows, from its sensors: the controller's state, the guideway and the
     disturbance, each sample (the estimator behind ``NmpcController``'s ``estimator``).
@@ -350,6 +456,8 @@ class KalmanEstimator:
         paper's assumption): the controller sees d_gw_dot = 0.
     delay_samples : {0, 1}
         One-sample computation delay (the voltage applied is the previous sample's).
+    integral : GapIntegral or None
+        Integral action on the estimated gap added to F_d for the targets (needs ``target``).
 
     Attributes
     ----------
@@ -361,9 +469,10 @@ class KalmanEstimator:
 
     def __init__(self, model: ControlModel, ekf: ExtendedKalmanFilter, *,
                  target: OffsetFreeTarget | None = None, rate_in_horizon: bool = False,
-                 delay_samples: int = 0) -> None:
+                 delay_samples: int = 0, integral: GapIntegral | None = None) -> None:
         aug = ekf.aug
         self.model, self.ekf, self.target = model, ekf, target
+        self.integral = integral if target is not None else None
         self.rate_in_horizon = bool(rate_in_horizon)
         self.measured_labels = MEASURED_KEYS[: aug.m]
         self.estimate_labels = aug.labels
@@ -382,6 +491,8 @@ class KalmanEstimator:
         """Forget the estimate (the next sample starts from its measurement)."""
         self.ekf.reset()
         self._applied.reset()
+        if self.integral is not None:
+            self.integral.reset()
         self._U_prev: float | None = None
         self._offsets[:] = 0.0
         self._gw[:] = 0.0
@@ -412,7 +523,10 @@ class KalmanEstimator:
         self._gw[0] = xa[i["d_gw"]]
         self._gw[1] = xa[i["d_gw_dot"]] if self.rate_in_horizon else 0.0
         if self.target is not None:
-            self._offsets[:] = self.target(float(xa[i["F_d"]]))
+            F = float(xa[i["F_d"]])
+            if self.integral is not None:
+                F += self.integral(float(xa[i["ds"]]))
+            self._offsets[:] = self.target(F)
         return xa[: self._nx].copy()
 
     def guideway(self) -> np.ndarray:
@@ -463,9 +577,11 @@ class KalmanEstimator:
         out["nis"] = self.ekf.nis
         return out
 
-    def nees(self, truth: Mapping[str, float]) -> float:
+    def nees(self, truth: Mapping[str, float], *, consider: bool = True) -> float:
         """Normalised estimation error squared over the ``nees_labels`` that ``truth`` holds
-        (NaN when it holds none, or for a diverged filter's singular covariance)."""
+        (NaN when it holds none, or for a diverged filter's singular covariance), with the
+        consider covariance (the sensors' offsets in it; ``consider=False``: the filter's own
+        covariance P)."""
         x, i = self.estimate, self._i
         names = [n for n in self.nees_labels if n in truth]
         if not names:
@@ -473,6 +589,7 @@ class KalmanEstimator:
         rows = [i[n] for n in names]
         err = np.array([x[i[n]] - truth[n] for n in names])
         try:
-            return float(err @ np.linalg.solve(self.ekf.P[np.ix_(rows, rows)], err))
+            P = self.ekf.P_consider if consider else self.ekf.P
+            return float(err @ np.linalg.solve(P[np.ix_(rows, rows)], err))
         except np.linalg.LinAlgError:
             return float("nan")

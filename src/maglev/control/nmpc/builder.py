@@ -12,6 +12,7 @@ from maglev.control.estimation import (
     AugmentedModel,
     ExtendedKalmanFilter,
     FilterTuning,
+    GapIntegral,
     KalmanEstimator,
     OffsetFreeTarget,
 )
@@ -82,7 +83,8 @@ def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimat
     Initial uncertainty: the gap to 3x its sensor's noise, the electrical states 0.5 A (2 % of
     I_nom) and alike, the rest at the scale of a ride (velocities 0.05 m/s, body position,
     guideway 1 mm and 0.05 m/s, force 10 % of the load, accelerometer biases 0.1 m/s^2,
-    deflection bias 1 mm).
+    deflection bias 1 mm). The consider covariance carries the gap and current sensors'
+    offsets at ``gap_offset_std``, ``current_offset_std``.
     """
     aug = AugmentedModel(model, filter_tuning(params, "dz2" not in model.x_labels),
                          params.controller.delta)
@@ -95,12 +97,17 @@ def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimat
              "b2": 0.1, "b3": 1e-3}
     P0 = np.array([scale.get(name, 0.0) for name in aug.labels])
     P0[aug.n_mech:model.nx] = 0.5 * aug.electrical_scale()  # 0.5 A (2 % of I_nom) and alike
-    ekf = ExtendedKalmanFilter(aug, R, P0)
-    target = (OffsetFreeTarget(model, params.vehicle.load, params.vehicle.s_nom)
-              if params.estimation.offset_free else None)
-    return KalmanEstimator(model, ekf, target=target,
-                           rate_in_horizon=params.estimation.guideway_rate_in_horizon,
-                           delay_samples=int(params.scenario.computation_delay))
+    ekf = ExtendedKalmanFilter(aug, R, P0, consider_std=[params.estimation.gap_offset_std,
+                                                         params.estimation.current_offset_std])
+    e, v = params.estimation, params.vehicle
+    target = OffsetFreeTarget(model, v.load, v.s_nom) if e.offset_free else None
+    # the integral's bound: 2.5 % of the load, 0.1 mm of gap at the magnet's force slope
+    integral = (GapIntegral(v.load, v.s_nom, e.gap_integral_time, params.controller.delta,
+                            0.025 * v.load)
+                if e.offset_free and e.gap_integral_time > 0.0 else None)
+    return KalmanEstimator(model, ekf, target=target, rate_in_horizon=e.guideway_rate_in_horizon,
+                           delay_samples=int(params.scenario.computation_delay),
+                           integral=integral)
 
 
 def build_spec(name: str = "C2M", params: ParameterSet | None = None, *,

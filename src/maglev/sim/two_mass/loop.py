@@ -144,14 +144,14 @@ def estimation_record(estimator, meas: Mapping[str, float],  # noqa: ANN001
                       sensors: SensorsParams) -> dict[str, float]:
     """An estimator's ``report`` against the true state, and its ``nees`` once more against the truth
     shifted by the sensors' constant offsets (``nees_offsets_removed``): the gap sensor's, which
-    nothing can observe, and the current sensor's, which the filter does not model. The first
-    says how far the estimate is from the truth in its own covariance, the second whether that
-    covariance describes the errors it can know."""
+    nothing can observe, and the current sensor's, which the filter does not estimate. The first is
+    taken with the consider covariance (the offsets in it), the second with the filter's own: it
+    says whether that covariance describes the errors the filter can know."""
     out = estimator.report(meas)
     shifted = dict(meas)
     shifted["ds"] = meas["ds"] + sensors.gap.bias
     shifted["dI"] = meas["dI"] + sensors.current.bias
-    out["nees_offsets_removed"] = estimator.nees(shifted)
+    out["nees_offsets_removed"] = estimator.nees(shifted, consider=False)
     return out
 
 
