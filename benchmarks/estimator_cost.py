@@ -41,7 +41,7 @@ def measure(name: str, samples: int) -> dict[str, float]:
         full.append(time.perf_counter() - t0)
         est.applied(m.U_nom)
         t0 = time.perf_counter()
-        ekf._step(ekf.x, ekf._P, y, np.ones(y.size), m.U_nom)
+        ekf._step(ekf.x, ekf._P, ekf._Pc, y, np.ones(y.size), m.U_nom)
         step.append(time.perf_counter() - t0)
     out = {"states": ekf.aug.n, "measurements": ekf.aug.m}
     for key, v in (("state", full), ("compiled_step", step)):

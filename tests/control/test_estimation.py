@@ -178,3 +178,21 @@ def test_the_consider_covariance_carries_the_sensor_offsets_the_filter_ignores()
     est0, _ = _at_rest_with_offset_sensors(blind)
     np.testing.assert_array_equal(est0.ekf.x, est.ekf.x)
     np.testing.assert_array_equal(est0.ekf.P, est.ekf.P)
+
+
+def test_the_gap_integral_lowers_the_target_force_for_a_gap_below_s_nom():
+    """A gap held 0.05 mm low (ds < 0) for T_i moves the targets' force by about the magnet's
+    force slope times 0.05 mm, downwards (less current, a larger gap), and no further than its
+    bound."""
+    from maglev.control.estimation import GapIntegral
+
+    load, s_nom = PARAMS.vehicle.load, PARAMS.vehicle.s_nom
+    gi = GapIntegral(load, s_nom, time_constant=2.0, delta=1e-3, limit=0.025 * load)
+    for _ in range(2000):
+        F = gi(-5e-5)
+    assert F == pytest.approx(-2.0 * load / s_nom * 5e-5, rel=1e-9)
+    for _ in range(20000):
+        F = gi(-5e-5)
+    assert F == -0.025 * load
+    gi.reset()
+    assert gi(0.0) == 0.0
