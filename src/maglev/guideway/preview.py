@@ -361,14 +361,21 @@ class VehiclePreview:
             return np.full(pos.shape, np.nan), np.zeros(pos.shape, dtype=bool)
         src = self.sources(X)[:, None]
         stored, known = own.lookup(pos, src)
-        prefix = np.cumprod(known, axis=1).astype(bool)
         if self.span is not None:
             mine, ok_m = own.lookup(pos - self.span, np.arange(pos.shape[0])[:, None])
             theirs, ok_t = own.lookup(pos - self.span, src)
-            whole = np.all((ok_m & ok_t) | ~prefix, axis=1, keepdims=True) & prefix
-            stored = np.where(whole, stored + mine - theirs, stored)
-            self.corrected_nodes = whole.sum(axis=1)
+            stored = self._corrected_where_whole(stored, known, stored + mine - theirs, ok_m & ok_t)
         return stored, known
+
+    def _corrected_where_whole(self, stored: np.ndarray, known: np.ndarray, fixed: np.ndarray,
+                               ok: np.ndarray) -> np.ndarray:
+        """``fixed`` in place of ``stored`` (both (n, N + 1) [m]) for the units whose whole known
+        horizon (the prefix of ``known``) it covers (``ok``), ``stored`` for the others: a horizon
+        half corrected would jump where the correction ends. Sets ``corrected_nodes``."""
+        prefix = np.cumprod(known, axis=1).astype(bool)
+        whole = np.all(ok | ~prefix, axis=1, keepdims=True) & prefix
+        self.corrected_nodes = whole.sum(axis=1)
+        return np.where(whole, fixed, stored)
 
     def _span_corrected(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The stored guideway at node positions ``pos`` (n, N + 1) [m] with the span correction
@@ -406,16 +413,11 @@ class VehiclePreview:
         pos = X[:, None] + self.speed * self.node_times[None, :]
         if self.one_source:
             stored, known = self._one_source(X, pos)
-            self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
-            return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
-        stored, known = self.store.lookup(pos)
+        else:
+            stored, known = self.store.lookup(pos)
+            if self.span is not None:
+                stored = self._corrected_where_whole(stored, known, *self._span_corrected(pos))
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
-        if self.span is not None:  # a unit's whole known horizon corrected, or none of it
-            fixed, ok = self._span_corrected(pos)
-            prefix = np.cumprod(known, axis=1).astype(bool)
-            whole = np.all(ok | ~prefix, axis=1, keepdims=True) & prefix
-            stored = np.where(whole, fixed, stored)
-            self.corrected_nodes = whole.sum(axis=1)
         return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
 
     def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
