@@ -111,3 +111,56 @@ def test_real_time_iterations_prepare_with_the_horizon_one_sample_on(params):
     np.testing.assert_allclose(np.array(rti.io.P)[:, _gw(rti)], advance(P, rti.node_times, 1e-3))
     rti.prepare()  # a second preparation without a feedback in between keeps that horizon
     np.testing.assert_allclose(np.array(rti.io.P)[:, _gw(rti)], advance(P, rti.node_times, 1e-3))
+
+
+def _body_plan(ctrl, P: np.ndarray) -> np.ndarray:
+    """The planned absolute body position z2 - z2(0) = dz2 + d_gw - (dz2 + d_gw)(0) [m] (N + 1,)
+    from rest under the stage-wise guideway ``P``."""
+    ctrl.reset()
+    ctrl.step_state(0.0, ctrl.spec.model.x_nom, np.zeros(2), preview=P)
+    _, X, _ = ctrl.predicted_trajectory()
+    z2 = X[:, ctrl.spec.model.x_labels.index("dz2")] + P[:, 0]
+    return z2 - z2[0]
+
+
+def test_the_held_body_reference_keeps_the_body_still_under_a_guideway_ahead(params):
+    """The guideway rises 1 mm ahead; the multibody study's weights, where the body position
+    weighs 1e4. Held (the default): the cost's body reference is the body where it is relative to
+    the guideway now (dz2_ref = d_gw_0 - d_gw_k reaches the solver), so the planned body moves
+    far less than with the reference at the guideway of each stage, which asks the body to rise
+    with the guideway ahead. Without a preview both are the paper's controller."""
+    from maglev.config import with_overrides
+
+    w = "multibody-study"
+    c2m = build_controller("C2M", params, weights=w)
+    gw = build_controller("C2M", with_overrides(params, {"preview.body_reference": "guideway"}),
+                          weights=w)
+    assert (c2m.body_reference, gw.body_reference) == ("held", "guideway")
+    P = _ramp_preview(c2m, rise=1e-3, start=5, stop=15)
+    held = _body_plan(c2m, P)
+    i_ref = c2m.p_labels.index("dz2_ref")
+    np.testing.assert_array_equal(np.array(c2m.io.P)[:, i_ref], -P[:, 0])
+    follow = _body_plan(gw, P)
+    np.testing.assert_array_equal(np.array(gw.io.P)[:, i_ref], 0.0)
+    # the body rises toward the guideway's 1 mm when asked to follow it; held, a fraction of that
+    # within 50 ms the 1 Hz suspension lets the body rise only microns either way (the magnet
+    # follows the ramp and pulls it); asked to follow the guideway it rises about 1.5 times as
+    # far (13 against 8.6 um with the ideal magnet)
+    assert np.max(np.abs(follow)) > 1.3 * np.max(np.abs(held))
+    assert np.max(np.abs(follow)) > 1e-5
+    x = c2m.spec.model.x_nom.copy()
+    x[0] = 3e-4
+    c2m.reset()
+    gw.reset()
+    assert c2m.step_state(0.0, x, np.zeros(2)) == gw.step_state(0.0, x, np.zeros(2))
+
+
+def test_real_time_iterations_hold_the_body_reference_of_the_moved_horizon(params):
+    rti = build_controller("C2M-RTI", params)
+    rti.reset()
+    P = _ramp_preview(rti)
+    rti.step_state(0.0, rti.spec.model.x_nom, np.zeros(2), preview=P)
+    rti.prepare()
+    moved = advance(P, rti.node_times, 1e-3)[:, 0]
+    np.testing.assert_allclose(np.array(rti.io.P)[:, rti.p_labels.index("dz2_ref")],
+                               moved[0] - moved, rtol=0, atol=1e-15)

@@ -244,6 +244,10 @@ class PreviewParams(Section):
     vehicle_smoothing: int = Field(
         20, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
         "this many guideway estimates, at the mean of their positions [samples]")
+    body_reference: Literal["held", "guideway"] = Field(
+        "held", description="with a preview (vehicle or map), the cost's body-position reference: "
+        "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "
+        "the body is asked to follow the guideway ahead)")
 
 
 class ScenarioParams(Section):

@@ -75,7 +75,7 @@ from maglev._util.rk4 import rk4_step
 from maglev.config import SensorsParams
 from maglev.control.observer import AppliedVoltage, baseline_state
 from maglev.vehicle import ControlModel
-from maglev.vehicle.control_model import PARAMETER_LABELS
+from maglev.vehicle.control_model import OFFSET_FREE_PARAMETERS, PARAMETER_LABELS
 
 MEASURED = SensorsParams.SIGNALS
 """What a control unit measures, in this order (the columns of ``maglev.sim.sensors``)."""
@@ -171,8 +171,7 @@ class AugmentedModel:
         xa, U = sym.sym("xa", self.n), sym.sym("U")
         self._xa, self._U = xa, U
         fm = ca.Function("f", [model.x, model.u, model.p], [model.f_expl, model.y])
-        p = ca.vertcat(xa[nx], xa[nx + 1], xa[nx + 2], 0.0, 0.0)
-        assert p.shape[0] == len(PARAMETER_LABELS)
+        p = ca.vertcat(xa[nx], xa[nx + 1], xa[nx + 2], *[0.0] * (len(PARAMETER_LABELS) - 3))
         xdot, y = fm(xa[:nx], U - model.U_nom, p)
         t = tuning
         w_g = 2.0 * np.pi * t.guideway_frequency
@@ -483,7 +482,7 @@ class KalmanEstimator:
         self._xm_nom = np.asarray(model.info["xm_nom"], float)
         self._el = model.info["electrical"]
         self._n_mech = model.nx - self._el.n_states
-        self._offsets = np.zeros(len(PARAMETER_LABELS) - 2)
+        self._offsets = np.zeros(len(OFFSET_FREE_PARAMETERS))
         self._gw = np.zeros(2)
         self.reset()
 

@@ -19,8 +19,15 @@ magnet F_d [N] (a load mismatch, a force error of the magnet model), and the shi
 current reference dI_ref [A] and input reference du_ref [V] that hold the nominal gap under it
 (``maglev.control.estimation.OffsetFreeTarget``). All zero: the paper's controller."""
 
-PARAMETER_LABELS = GUIDEWAY_PARAMETERS + OFFSET_FREE_PARAMETERS
-PARAMETER_UNITS = ("m", "m/s", "N", "A", "V")
+PREVIEW_PARAMETERS = ("dz2_ref",)
+"""The shift of the cost's body-position reference (output ``dz2``) at a stage [m] (p[5]). dz2 is
+the body relative to the guideway at that stage, so with a guideway given per stage (a preview)
+the paper's cost would ask the body to follow the guideway ahead; with dz2_ref = -(d_gw_k - d_gw_0)
+the body is held where it is relative to the guideway at the horizon's start instead
+(``[preview] body_reference``). Zero: the paper's cost (with the guideway held the two agree)."""
+
+PARAMETER_LABELS = GUIDEWAY_PARAMETERS + OFFSET_FREE_PARAMETERS + PREVIEW_PARAMETERS
+PARAMETER_UNITS = ("m", "m/s", "N", "A", "V", "m")
 
 
 def model_parameters(symbol_type: type) -> ca.SX | ca.MX:
@@ -38,10 +45,12 @@ def full_parameters(p_guideway: np.ndarray, n_p: int = len(PARAMETER_LABELS)) ->
 
 
 def cost_offset(p: ca.SX | ca.MX, y_labels: tuple[str, ...]) -> ca.SX | ca.MX:
-    """Shift of the cost residual [y; u] by the targets in ``p``: dI_ref on the output ``I``,
-    du_ref on the input, zero elsewhere; shape (len(y_labels) + 1,)."""
+    """Shift of the cost residual [y; u] by the references in ``p``: dI_ref on the output ``I``,
+    dz2_ref on the output ``dz2``, du_ref on the input, zero elsewhere; shape
+    (len(y_labels) + 1,)."""
     i = {name: k for k, name in enumerate(PARAMETER_LABELS)}
-    rows = [p[i["dI_ref"]] if name == "I" else 0.0 for name in y_labels]
+    shift = {"I": "dI_ref", "dz2": "dz2_ref"}
+    rows = [p[i[shift[name]]] if name in shift else 0.0 for name in y_labels]
     return ca.vertcat(*rows, p[i["du_ref"]])
 
 
@@ -62,7 +71,8 @@ class ControlModel:
         Short identifier (``single_mass`` / ``two_mass``).
     x, u, p : casadi.SX or casadi.MX
         State (nx,), input (1,) u = U - U_nom [V], parameters p (``p_labels``): the guideway
-        [d_gw, d_gw_dot] [m, m/s] and the offset-free entries [F_d, dI_ref, du_ref] [N, A, V].
+        [d_gw, d_gw_dot] [m, m/s], the offset-free entries [F_d, dI_ref, du_ref] [N, A, V] and
+        the preview's body reference dz2_ref [m].
     f_expl : casadi expression, shape (nx,)
         Explicit right-hand side.
     y : casadi expression, shape (ny,)

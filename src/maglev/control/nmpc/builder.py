@@ -155,7 +155,7 @@ def build(desc: ControllerDescription, *, cache_dir: str | None = None,
         fallback_after=desc.fallback_after,
         state_box=state_box(spec.model, desc.magnet, params.vehicle.s_nom),
         compile_seconds=info.seconds if info.compiled else 0.0, build_info=info,
-        estimator=estimator,
+        estimator=estimator, body_reference=params.preview.body_reference,
     )
 
 

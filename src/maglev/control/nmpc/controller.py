@@ -14,7 +14,10 @@ Per sample ``step(t, x_meas, p)``:
 
 Stage-wise guideway (``preview``, shape (N + 1, 2): [d_gw_k, d_gw_dot_k], see
 ``guideway.preview``): the entries labelled ``d_gw``, ``d_gw_dot`` of stage k's
-parameters take row k, the others stay those of ``p``. Only what changed is sent: nothing when
+parameters take row k, the others stay those of ``p``, except the body reference ``dz2_ref``
+(``maglev.vehicle.control_model.PREVIEW_PARAMETERS``): with ``body_reference = "held"`` it is
+d_gw_0 - d_gw_k, so the cost holds the body where it is relative to the guideway at the horizon's
+start instead of asking it to follow the guideway ahead. Only what changed is sent: nothing when
 the horizon is the one the solver holds, the changed stages one by one when there are at most
 ``FEW_STAGES`` of them, else all stages in one C call. A non-finite preview is logged
 (``nan_parameter``, detail ``preview``) and the guideway held constant for that sample.
@@ -30,6 +33,7 @@ import numpy as np
 from maglev.control.nmpc.fallback import FailureLog
 from maglev.control.nmpc.ocp import OcpSpec
 from maglev.control.nmpc.solver_io import SolverIO
+from maglev.vehicle.control_model import OFFSET_FREE_PARAMETERS
 
 
 def used_parameters(model) -> np.ndarray:  # noqa: ANN001
@@ -69,6 +73,10 @@ class NmpcController:
     estimator : object with ``measured_labels``, ``state(x_meas, p)``, ``applied(U)``, ``reset()``
         Turns the measurement into the model's state (e.g. ``maglev.control.observer.ControllerState``
         for the unmeasured eddy-current state); None: the measurement is the model's state.
+    body_reference : {"held", "guideway"}
+        With a preview, the cost's body-position reference: relative to the guideway at the
+        horizon's start (``held``) or at each stage (``guideway``: the body asked to follow the
+        guideway ahead). Without a preview the two are the same (the paper's cost).
 
     Attributes
     ----------
@@ -88,7 +96,10 @@ class NmpcController:
 
     def __init__(self, name: str, spec: OcpSpec, solver, baseline, fallback_after: int,
                  state_box: tuple[np.ndarray, np.ndarray], compile_seconds: float = 0.0,
-                 build_info=None, delta: float = 1e-3, estimator=None) -> None:
+                 build_info=None, delta: float = 1e-3, estimator=None,
+                 body_reference: str = "held") -> None:
+        if body_reference not in ("held", "guideway"):
+            raise ValueError(f"body_reference must be 'held' or 'guideway', got {body_reference!r}")
         m = spec.model
         self.name = name
         self.estimator = estimator
@@ -123,6 +134,10 @@ class NmpcController:
         self._p_used = used
         self.p_labels = tuple(m.p_labels)
         self._i_gw = np.array([self.p_labels.index(k) for k in ("d_gw", "d_gw_dot")])
+        self._i_offsets = slice(2, 2 + len(OFFSET_FREE_PARAMETERS))
+        self._i_body_ref = (self.p_labels.index("dz2_ref") if body_reference == "held"
+                            and "dz2_ref" in self.p_labels else None)
+        self.body_reference = body_reference
         self._P = np.zeros((self.N + 1, m.n_p))
         self._P_sent = np.full((self.N + 1, m.n_p), np.nan)
         self._stagewise = False
@@ -283,13 +298,13 @@ class NmpcController:
         full[:2] = p
         if self._estimated and hasattr(self.estimator, "offset_parameters"):
             full[:2] = self.estimator.guideway()
-            full[2:] = self.estimator.offset_parameters()
+            full[self._i_offsets] = self.estimator.offset_parameters()
         return full
 
     def _stages(self, t: float, p: np.ndarray, preview: np.ndarray | None) -> np.ndarray | None:
         """Stage-wise parameters (N + 1, n_p): ``p`` in every row, the guideway entries from
-        ``preview`` (N + 1, 2); None without a preview or for a non-finite one (logged as
-        ``nan_parameter``)."""
+        ``preview`` (N + 1, 2) and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None
+        without a preview or for a non-finite one (logged as ``nan_parameter``)."""
         if preview is None:
             return None
         pv = np.asarray(preview, dtype=float)
@@ -301,7 +316,15 @@ class NmpcController:
         P = self._P
         P[:] = p
         P[:, self._i_gw] = pv
+        self._hold_body_reference(P)
         return P
+
+    def _hold_body_reference(self, P: np.ndarray) -> None:
+        """With ``body_reference = "held"``, set dz2_ref = d_gw_0 - d_gw_k in the stage-wise
+        parameters ``P`` (N + 1, n_p), in place."""
+        if self._i_body_ref is not None:
+            d = P[:, self._i_gw[0]]
+            P[:, self._i_body_ref] = d[0] - d
 
     def _send_parameters(self, p: np.ndarray, P: np.ndarray | None = None) -> None:
         """Send ``p`` to every stage, or the stage-wise ``P``, where it differs from what the

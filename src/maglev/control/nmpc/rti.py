@@ -96,6 +96,7 @@ class RtiController(NmpcController):
             P_pred, self._P_now = self._P_now, None
             if shift:
                 P_pred[:, self._i_gw] = advance(P_pred[:, self._i_gw], self.node_times, self.delta)
+                self._hold_body_reference(P_pred)
             self._P_pred = P_pred
         self._send_parameters(self._p_pred, self._P_pred)
         self._set_phase("rti_phase", 1)
