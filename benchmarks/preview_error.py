@@ -5,6 +5,8 @@
 Replays the preview's store over the record of a ride (no controller runs): every sample each unit
 reads its horizon (C2M's 50 nodes of 1 ms), then reports ``d_gw`` (``--told truth``) or its
 recorded estimate ``est_d_gw`` (``--told estimate``, what the loop tells the store with the EKF);
+the stores that keep rates (``reports = "rate"``) are told the true rate (the central difference
+of ``d_gw``) or the recorded ``est_d_gw_dot``;
 the horizon's guideway at nodes 10, 25 and 50 is compared with the true ``d_gw`` the unit met that
 much later, and the horizon's 50 interval rates with the true ones. Printed per unit (RMS over
 ``[t0, t1]``, positions [um], rates [mm/s]): the constant guideway (the paper) and the stores of
@@ -29,13 +31,15 @@ from maglev.guideway.preview import VehiclePreview
 NODES = (10, 25, 50)
 
 
-def replay(d_gw: np.ndarray, told: np.ndarray, x: np.ndarray, speed: float, delta: float,
-           k0: int, k1: int, **options) -> tuple[np.ndarray, np.ndarray]:
-    """Prediction errors over samples k0 .. k1 of a ``VehiclePreview(**options)``: of the
-    positions at ``NODES`` [m], shape (samples, units, len(NODES)), and of the 50 interval rates
-    [m/s], shape (samples, units, 50)."""
+def replay(d_gw: np.ndarray, told: dict[str, np.ndarray], x: np.ndarray, speed: float,
+           delta: float, k0: int, k1: int, **options) -> tuple[np.ndarray, np.ndarray]:
+    """Prediction errors over samples k0 .. k1 of a ``VehiclePreview(**options)`` told
+    ``told[options["reports"]]`` (default ``position``): of the positions at ``NODES`` [m],
+    shape (samples, units, len(NODES)), and of the 50 interval rates [m/s], shape (samples,
+    units, 50)."""
     tau = np.arange(51) * delta
     prev = VehiclePreview(tau, speed, **options)
+    told = told[prev.reports]
     offs = np.array(NODES)
     pos, rate = [], []
     for k in range(min(k1, d_gw.shape[0] - offs[-1] - 1)):
@@ -53,7 +57,10 @@ def variants(span: float) -> dict[str, dict]:
     return {"vehicle": {}, "vehicle+span": {"span": span}, "one-source": {"one_source": True},
             "one-source+span": {"one_source": True, "span": span},
             **{f"one-source~{m}": {"one_source": True, "smoothing": m} for m in (10, 20, 40)},
-            "one-source+span~20": {"one_source": True, "span": span, "smoothing": 20}}
+            "one-source+span~20": {"one_source": True, "span": span, "smoothing": 20},
+            **{f"rate~{m}": {"one_source": True, "smoothing": m, "reports": "rate"}
+               for m in (1, 5, 10, 20)},
+            "rate+span~10": {"one_source": True, "span": span, "smoothing": 10, "reports": "rate"}}
 
 
 def main() -> None:
@@ -68,7 +75,11 @@ def main() -> None:
     speed, span = float(ds.attrs["speed_mps"]), float(ds.attrs["girder_span_m"])
     k1 = min(int(round(a.t1 / delta)), ds.sizes["time"])
     d_gw = ds["d_gw"].values[:k1 + 60].astype(float)
-    told = d_gw if a.told == "truth" else ds["est_d_gw"].values[:k1 + 60].astype(float)
+    if a.told == "truth":
+        told = {"position": d_gw, "rate": np.gradient(d_gw, delta, axis=0)}
+    else:
+        told = {name: ds[var].values[:k1 + 60].astype(float)
+                for name, var in (("position", "est_d_gw"), ("rate", "est_d_gw_dot"))}
     x = ds["unit_x"].values.astype(float)
     k0 = int(round(a.t0 / delta))
     offs = np.array(NODES)

@@ -15,6 +15,7 @@ from maglev.guideway.preview import (
     advance,
     anchored_horizon,
     guideway_map,
+    integrated_horizon,
     stage_parameters,
 )
 from maglev.guideway.profile import GuidewayProfile, guideway_profile
@@ -165,6 +166,50 @@ def test_vehicle_preview_horizon_reads_only_and_the_report_reaches_the_next_samp
         np.testing.assert_allclose(P[..., 0] - P[:, :1, 0], Q[..., 0] - Q[:, :1, 0], atol=1e-15)
         np.testing.assert_allclose(P[..., 1], Q[..., 1], atol=1e-12)
     assert split.known_nodes[1] == TAU.size
+
+
+def _sine_rate(x):
+    """The time rate [m/s] of ``_sine`` under a unit at speed V at track position x."""
+    return V * (1e-3 * 2 * np.pi / 24.768 * np.cos(2 * np.pi * x / 24.768)
+                + 1e-4 * 2 * np.pi / 3.0 * np.cos(2 * np.pi * x / 3.0 + 0.3))
+
+
+def test_integrated_horizon_gives_back_the_rates_and_holds_past_the_known_prefix():
+    rates = np.tile(np.linspace(0.01, 0.06, TAU.size), (2, 1))
+    known = np.ones_like(rates, dtype=bool)
+    known[1, 20] = False  # the second unit knows nodes 0-19 only
+    d = integrated_horizon(np.array([1e-3, -2e-3]), rates, known, TAU)
+    np.testing.assert_array_equal(d[:, 0], [1e-3, -2e-3])
+    P = stage_parameters(d, TAU)
+    # every known interval's stage rate is the mean of its two nodes' rates
+    np.testing.assert_allclose(P[0, :-1, 1], 0.5 * (rates[0, :-1] + rates[0, 1:]), rtol=1e-9)
+    np.testing.assert_allclose(P[1, :19, 1], 0.5 * (rates[1, :19] + rates[1, 1:20]), rtol=1e-9)
+    # ... and past the prefix the guideway is held (rate 0), even where a later node is known
+    assert np.all(P[1, 19:, 1] == 0.0)
+    none = integrated_horizon(np.array([5e-4]), rates[:1], np.zeros((1, TAU.size), bool), TAU)
+    np.testing.assert_array_equal(none, 5e-4)
+
+
+def test_a_rate_preview_hands_each_unit_the_rates_the_units_ahead_reported():
+    """Told the true rates, a store of rates gives the unit behind the guideway ahead to the
+    interpolation error of its rates (reports 0.167 m apart, read between 0.05 m cells: 0.8 mm/s
+    on the 3 m wave's 35 mm/s) integrated over the horizon (4.6 um over 50 ms; a position store
+    2.5 um); the front unit keeps the paper's horizon."""
+    x_units = 100.0 - 1.548 * np.arange(8)
+    prev = VehiclePreview(TAU, V, reports="rate", one_source=True)
+    for k in range(200):
+        X = x_units + V * DELTA * k
+        P = prev.step(X, _sine(X), reported=_sine_rate(X))
+    assert prev.known_nodes[0] == 0 and np.all(P[0, :, 1] == 0.0)
+    assert np.all(prev.known_nodes[6:] == TAU.size)
+    truth = _sine(X[7] + V * TAU)
+    np.testing.assert_allclose(P[7, :, 0], _sine(X[7]) + truth - truth[0], rtol=0, atol=6e-6)
+    np.testing.assert_allclose(P[7, :-1, 1], np.diff(truth) / DELTA, rtol=0, atol=1.2e-3)
+
+
+def test_rate_and_position_reports_are_checked():
+    with pytest.raises(ValueError, match="reports must be"):
+        VehiclePreview(TAU, V, reports="slope")
 
 
 SPAN = 24.768

@@ -12,7 +12,7 @@ from maglev.guideway.bending import GirderBending
 from maglev.guideway.preview import MapPreview, VehiclePreview
 from maglev.guideway.profile import GuidewayProfile, guideway_profile
 from maglev.magnet.factory import plant_magnet
-from maglev.sim.multibody.control import STAT_LABELS, _pack, _unpack
+from maglev.sim.multibody.control import ESTIMATE_LABELS, STAT_LABELS, _pack, _unpack
 from maglev.sim.multibody.loop import run_multibody_loop
 from maglev.sim.multibody.plant import MultibodyPlant
 from maglev.sim.two_mass.loop import LoopOptions, run_closed_loop
@@ -55,7 +55,8 @@ def test_two_mass_loop_hands_the_controller_the_map_ahead_of_its_track_position(
 
 class _PreviewBank:
     """Stands in for the controller bank: holds the voltages, keeps every preview, and says each
-    unit's controller used ``scale`` times the loop's d_gw (an estimate with its own error)."""
+    unit's controller used ``scale`` times the loop's d_gw (an estimate with its own error); no
+    estimator runs (its columns NaN, as under perfect measurement)."""
 
     def __init__(self, plant, params, scale=1.0):
         self.I_nom = np.full(plant.n_units, plant.magnet.holding_current(plant.s_nom,
@@ -67,6 +68,7 @@ class _PreviewBank:
         self.previews.append((t, p.copy(), preview.copy()))
         stats = np.zeros((p.shape[0], len(STAT_LABELS)))
         stats[:, STAT_LABELS.index("guideway")] = self.scale * p[:, 0]
+        stats[:, [STAT_LABELS.index(k) for k in ESTIMATE_LABELS]] = np.nan
         return self.U.copy(), stats
 
 
@@ -146,6 +148,22 @@ def test_a_two_mass_study_with_a_map_preview_is_its_own_labelled_file(tmp_path, 
 
 
 @pytest.mark.acados
+def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
+    # no estimator (the estimate columns NaN): each unit reports the true d_gw_dot at its magnet,
+    # and unit 10's horizon, integrated from those rates, is the girder ahead
+    params, prof, plant = _rigid_bending_plant()
+    bank = _PreviewBank(plant, params)
+    v = params.scenario.speed
+    run_multibody_loop(plant, bank, 0.03, preview=VehiclePreview(TAU, v, reports="rate"))
+    t, p, P = bank.previews[19]
+    X = plant.track_positions(t)
+    truth = prof.d_gw(X[10] + v * TAU) - prof.d_gw(X[10])
+    assert np.abs(truth).max() > 1e-4  # the girder bends over the horizon: the test can fail
+    # rates 0.167 m apart joined linearly and integrated: a few um over the 8.3 m, the kink of
+    # the bending line at a support included
+    np.testing.assert_allclose(P[10, :, 0] - P[10, 0, 0], truth, rtol=0, atol=1e-5)
+
+
 def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache):
     params = with_overrides(PARAMS, {"scenario.duration": 0.1})
     r = run("multibody", "C2M-RTI", params, out_dir=tmp_path, preview="vehicle", n_workers=0)
@@ -156,9 +174,13 @@ def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, pri
 
 
 @pytest.mark.acados
-def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cache):
+@pytest.mark.parametrize(("reports", "estimate"), [("position", "est_d_gw"),
+                                                   ("rate", "est_d_gw_dot")])
+def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cache, reports,
+                                                                     estimate):
     # [estimation] method = "ekf" (the default): what the store is told each sample is every
-    # unit's estimated guideway (recorded as est_d_gw), not the true d_gw at its magnet
+    # unit's estimated guideway (recorded as est_d_gw), or its estimated rate (est_d_gw_dot),
+    # not the truth at its magnet
     from maglev.sim.multibody.control import controller_bank
     from maglev.studies.run import build_multibody_plant
     from maglev.studies.study import STUDIES
@@ -175,11 +197,13 @@ def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cac
             self.told.append(np.array(d_est, dtype=float))
             super().report(X, d_est)
 
-    spy = Spy(bank.node_times, PARAMS.scenario.speed)
+    spy = Spy(bank.node_times, PARAMS.scenario.speed, reports=reports)
     rec, outcome, _ = run_multibody_loop(plant, bank, 0.02, preview=spy)
     assert outcome.complete and len(spy.told) == rec.n == 20
     told = np.array(spy.told)
-    est, true = rec.unit["est_d_gw"][:rec.n], rec.unit["d_gw"][:rec.n]
+    est, true = rec.unit[estimate][:rec.n], rec.unit["d_gw"][:rec.n]
+    if reports == "rate":
+        true = np.gradient(true, PARAMS.controller.delta, axis=0)
     assert np.all(np.isfinite(est))
-    np.testing.assert_allclose(told, est, rtol=1e-6, atol=1e-12)  # est_d_gw is stored as float32
+    np.testing.assert_allclose(told, est, rtol=1e-6, atol=1e-12)  # the estimates are float32
     assert np.abs(told - true).max() > 1e-5  # the filter starts from d_gw = 0, the girder sags

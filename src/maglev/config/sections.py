@@ -242,8 +242,12 @@ class PreviewParams(Section):
         "ahead that passed its whole horizon) instead of the most recent report of each track "
         "position (``VehiclePreview`` with ``one_source``)")
     vehicle_smoothing: int = Field(
-        20, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
+        10, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
         "this many guideway estimates, at the mean of their positions [samples]")
+    vehicle_reports: Literal["rate", "position"] = Field(
+        "rate", description="vehicle preview: what each unit reports and the units behind read: "
+        "its estimate of the guideway's rate, which their horizons integrate ('rate'), or of the "
+        "guideway's position, whose differences become the rates ('position')")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "

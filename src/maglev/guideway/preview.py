@@ -122,6 +122,39 @@ def anchored_horizon(d_est: np.ndarray, stored: np.ndarray, known: np.ndarray) -
     return d_est[:, None] + inc
 
 
+def integrated_horizon(d_est: np.ndarray, rates: np.ndarray, known: np.ndarray,
+                       node_times: np.ndarray) -> np.ndarray:
+    """The guideway at the nodes from stored rates: the unit's estimate plus their integral.
+
+    Parameters
+    ----------
+    d_est : numpy.ndarray, shape (n,)
+        Each unit's own guideway estimate at its magnet now [m].
+    rates : numpy.ndarray, shape (n, N + 1)
+        Stored guideway rates d_gw_dot at the node positions [m/s] (anything where not
+        ``known``).
+    known : numpy.ndarray of bool, shape (n, N + 1)
+        Where ``rates`` holds a value.
+    node_times : numpy.ndarray, shape (N + 1,)
+        Shooting-node times [s].
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, N + 1)
+        ``d_est`` plus the trapezoidal integral of the rates over the known prefix (the nodes up
+        to the first unknown one), the last value held after it; ``d_est`` everywhere when node 0
+        is unknown. ``stage_parameters`` of it gives back the mean of the two nodes' rates on
+        every known interval and zero after.
+    """
+    d_est = np.asarray(d_est, dtype=float)
+    prefix = np.cumprod(np.asarray(known, dtype=bool), axis=1).astype(bool)
+    r = np.where(prefix, rates, 0.0)
+    both = prefix[:, 1:]  # an interval counts when its end node is known (then its start is too)
+    step = np.where(both, 0.5 * (r[:, :-1] + r[:, 1:]) * np.diff(node_times)[None, :], 0.0)
+    return d_est[:, None] + np.concatenate([np.zeros((r.shape[0], 1)), np.cumsum(step, axis=1)],
+                                           axis=1)
+
+
 class ProfileStore:
     """The guideway as a function of track position, as the units passing it reported it.
 
@@ -279,6 +312,12 @@ class VehiclePreview:
         Each unit reports the mean of its last ``smoothing`` estimates at the mean of their
         positions (a moving average along the track, centred, so without a lag in position):
         the estimates' sample-to-sample noise would otherwise become noise in the rates.
+    reports : {"position", "rate"}
+        What the units report and the store keeps: the guideway d_gw they passed [m], whose
+        differences along the track become the horizon's rates, or their estimate of its rate
+        d_gw_dot [m/s], which the horizon integrates from the unit's own d_gw
+        (``integrated_horizon``). A filter's rate estimate is not the difference of its position
+        estimates (docs/preview.md): with ``rate`` the horizon takes the rates directly.
 
     Attributes
     ----------
@@ -307,7 +346,11 @@ class VehiclePreview:
     """
 
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
-                 span: float | None = None, one_source: bool = False, smoothing: int = 1) -> None:
+                 span: float | None = None, one_source: bool = False, smoothing: int = 1,
+                 reports: str = "position") -> None:
+        if reports not in ("position", "rate"):
+            raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
+        self.reports = reports
         self.node_times = np.asarray(node_times, dtype=float)
         self.speed = float(speed)
         self.store = store or ProfileStore()
@@ -418,11 +461,16 @@ class VehiclePreview:
             if self.span is not None:
                 stored = self._corrected_where_whole(stored, known, *self._span_corrected(pos))
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
-        return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
+        if self.reports == "rate":
+            d_nodes = integrated_horizon(d_anchor, stored, known, self.node_times)
+        else:
+            d_nodes = anchored_horizon(d_anchor, stored, known)
+        return stage_parameters(d_nodes, self.node_times)
 
     def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
-        """Every unit reports its guideway estimate ``d_est`` [m] at its track position ``X`` [m]
-        (both shape (n,)): the guideway its controller used this sample (the true d_gw under
+        """Every unit reports its guideway estimate ``d_est`` at its track position ``X`` [m]
+        (both shape (n,)): with ``reports = "position"`` the guideway its controller used this
+        sample [m], with ``"rate"`` its estimate of the guideway's rate [m/s] (the truth under
         perfect measurement, its estimator's otherwise). Call it after ``horizon`` of the same
         sample, so that a unit's own reports, with its own estimation error, never enter its own
         horizon: it reads only the units ahead."""
@@ -442,11 +490,13 @@ class VehiclePreview:
         if self.span is not None or self.one_source:
             self._own_profiles(X.size).report(X, d_est)
 
-    def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:
-        """``horizon(X, d_est)``, then ``report(X, d_est)``: one call per sample where the
-        estimate is known before the horizon is needed (a replay of a record)."""
+    def step(self, X: np.ndarray, d_est: np.ndarray, reported: np.ndarray | None = None
+             ) -> np.ndarray:
+        """``horizon(X, d_est)``, then ``report(X, reported)`` (default ``d_est``; with
+        ``reports = "rate"`` the rates): one call per sample where the estimate is known before
+        the horizon is needed (a replay of a record)."""
         P = self.horizon(X, d_est)
-        self.report(X, d_est)
+        self.report(X, d_est if reported is None else reported)
         return P
 
 

@@ -200,7 +200,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
         pv = params.preview
         return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0),
                               span=params.guideway.span if correct else None,
-                              one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing)
+                              one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing,
+                              reports=pv.vehicle_reports)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 

@@ -119,6 +119,17 @@ def unit_measurements(m: Measurement, s_nom: float, I_nom: np.ndarray, dz2_offse
     return meas, p
 
 
+def _reported(preview, stats: np.ndarray, i_st: dict[str, int], m: Measurement  # noqa: ANN001
+              ) -> np.ndarray:
+    """What each unit tells a vehicle preview (n_units,): the guideway its controller used (its
+    estimator's estimate, or p), or with ``preview.reports == "rate"`` its estimator's guideway
+    rate, the true one where no estimator runs (perfect measurement)."""
+    if getattr(preview, "reports", "position") != "rate":
+        return stats[:, i_st["guideway"]]
+    rate = stats[:, i_st["est_d_gw_dot"]]
+    return np.where(np.isfinite(rate), rate, m["d_gw_dot"])
+
+
 def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa: ANN001
                        recorder: MultibodyRecorder | None = None,
                        progress: Callable[[int, int, float], None] | None = None,
@@ -151,7 +162,8 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         ``reset()``, ``horizon(X, d) -> (n_units, N + 1, 2)`` and ``report(X, d_used)``
         (``VehiclePreview``): given the magnets' track positions ``X`` [m] and the d_gw of p, the
         stage-wise guideway of every unit; after the bank's step, the guideway each unit's
-        controller used (``STAT_LABELS`` ``guideway``: the estimator's where one runs). None: p
+        controller used (``STAT_LABELS`` ``guideway``: the estimator's where one runs), or, for a
+        preview with ``reports = "rate"``, each unit's guideway rate (``_reported``). None: p
         held over the horizon. Its time counts as "other".
     sensors : Sensors, optional
         The units' sensors; default from ``plant.params.sensors`` seeded with
@@ -193,8 +205,8 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
             t1 = time.perf_counter()
             U, stats = bank.step(t, meas, p) if P is None else bank.step(t, meas, p, P)
             t2 = time.perf_counter()
-            if preview is not None:  # what each unit's controller used: its estimate, or p
-                preview.report(X_track, stats[:, i_st["guideway"]])
+            if preview is not None:
+                preview.report(X_track, _reported(preview, stats, i_st, m))
             rec.append(gap=m["s"], gap_error=m["s"] - s_nom, z1ddot=m["z1ddot"], dz2=signals["dz2"],
                        current=m["I"], voltage=U, d_gw=m["d_gw"],
                        solve_time=stats[:, i_st["time_tot"]], wall_time=stats[:, i_st["wall"]],
