@@ -449,7 +449,7 @@ class EstimationParams(Section):
         0.3, ge=0.0, le=100.0, description="the control model's error on the accelerations the "
         "accelerometers read (vibration modes it does not have), added to their noise [m/s^2]")
     gap_integral_time: float = Field(
-        0.0, ge=0.0, le=1e3, description="integral action on the estimated gap error for the "
+        10.0, ge=0.0, le=1e3, description="integral action on the estimated gap error for the "
         "offset-free targets, time constant [s] (0: none; the disturbance force alone)")
     gap_offset_std: float = Field(
         1e-5, ge=0.0, le=1e-3, description="the gap sensor's offset as the filter's designer knows "
