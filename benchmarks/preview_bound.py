@@ -69,6 +69,7 @@ class Masked:
 
     def __init__(self, inner, units: np.ndarray) -> None:  # noqa: ANN001
         self.inner, self.units = inner, np.asarray(units)
+        self.reports = getattr(inner, "reports", "position")  # what the loop tells it
 
     def reset(self) -> None:
         self.inner.reset()
@@ -89,6 +90,7 @@ class Scaled:
 
     def __init__(self, inner, gain: float) -> None:  # noqa: ANN001
         self.inner, self.gain = inner, float(gain)
+        self.reports = getattr(inner, "reports", "position")  # what the loop tells it
 
     def reset(self) -> None:
         self.inner.reset()
