@@ -77,6 +77,8 @@ def test_only_the_changed_stages_are_sent(c2m, monkeypatch):
     c2m.step_state(4e-3, x, np.array([0.0, 0.0]))
     assert calls["all"] == 3
     np.testing.assert_array_equal(np.array(io.P)[:, _gw(c2m)], 0.0)
+    # ... and no body reference of the last preview is left behind
+    np.testing.assert_array_equal(np.array(io.P)[:, c2m.p_labels.index("dz2_ref")], 0.0)
 
 
 def test_a_constant_preview_is_the_papers_controller(c2m):
@@ -123,7 +125,7 @@ def _body_plan(ctrl, P: np.ndarray) -> np.ndarray:
     return z2 - z2[0]
 
 
-def test_the_held_body_reference_keeps_the_body_still_under_a_guideway_ahead(params):
+def test_the_held_body_reference_moves_the_body_less_under_a_guideway_ahead(params):
     """The guideway rises 1 mm ahead; the multibody study's weights, where the body position
     weighs 1e4. Held (the default): the cost's body reference is the body where it is relative to
     the guideway now (dz2_ref = d_gw_0 - d_gw_k reaches the solver), so the planned body moves

@@ -72,8 +72,8 @@ class _PreviewBank:
         return self.U.copy(), stats
 
 
-def _rigid_bending_plant():
-    params = with_overrides(PARAMS, {"guideway.bending_amplitude": 1e-3})
+def _rigid_bending_plant(**overrides):
+    params = with_overrides(PARAMS, {"guideway.bending_amplitude": 1e-3, **overrides})
     prof = GuidewayProfile(GirderBending(params.guideway.span, 1e-3), None)
     plant = MultibodyPlant(multibody_vehicle(params), plant_magnet(params), params, 10,
                            flexible=False, profile=prof)
@@ -147,11 +147,10 @@ def test_a_two_mass_study_with_a_map_preview_is_its_own_labelled_file(tmp_path, 
     assert np.all((gap > 0.005) & (gap < 0.015))
 
 
-@pytest.mark.acados
 def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
     # no estimator (the estimate columns NaN): each unit reports the true d_gw_dot at its magnet,
     # and unit 10's horizon, integrated from those rates, is the girder ahead
-    params, prof, plant = _rigid_bending_plant()
+    params, prof, plant = _rigid_bending_plant(**{"estimation.method": "perfect"})
     bank = _PreviewBank(plant, params)
     v = params.scenario.speed
     run_multibody_loop(plant, bank, 0.03, preview=VehiclePreview(TAU, v, reports="rate"))
@@ -164,6 +163,7 @@ def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
     np.testing.assert_allclose(P[10, :, 0] - P[10, 0, 0], truth, rtol=0, atol=1e-5)
 
 
+@pytest.mark.acados
 def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache):
     params = with_overrides(PARAMS, {"scenario.duration": 0.1})
     r = run("multibody", "C2M-RTI", params, out_dir=tmp_path, preview="vehicle", n_workers=0)
@@ -202,8 +202,9 @@ def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cac
     assert outcome.complete and len(spy.told) == rec.n == 20
     told = np.array(spy.told)
     est, true = rec.unit[estimate][:rec.n], rec.unit["d_gw"][:rec.n]
-    if reports == "rate":
-        true = np.gradient(true, PARAMS.controller.delta, axis=0)
+    margin = 1e-5  # [m]: the filter starts from d_gw = 0, the girder sags
+    if reports == "rate":  # [m/s]: it starts from d_gw_dot = 0 while the girder moves
+        true, margin = np.gradient(true, PARAMS.controller.delta, axis=0), 1e-3
     assert np.all(np.isfinite(est))
     np.testing.assert_allclose(told, est, rtol=1e-6, atol=1e-12)  # the estimates are float32
-    assert np.abs(told - true).max() > 1e-5  # the filter starts from d_gw = 0, the girder sags
+    assert np.abs(told - true).max() > margin

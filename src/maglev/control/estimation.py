@@ -171,7 +171,8 @@ class AugmentedModel:
         xa, U = sym.sym("xa", self.n), sym.sym("U")
         self._xa, self._U = xa, U
         fm = ca.Function("f", [model.x, model.u, model.p], [model.f_expl, model.y])
-        p = ca.vertcat(xa[nx], xa[nx + 1], xa[nx + 2], *[0.0] * (len(PARAMETER_LABELS) - 3))
+        given = {"d_gw": xa[nx], "d_gw_dot": xa[nx + 1], "F_d": xa[nx + 2]}  # the rest: zero
+        p = ca.vertcat(*[given.get(name, 0.0) for name in PARAMETER_LABELS])
         xdot, y = fm(xa[:nx], U - model.U_nom, p)
         t = tuning
         w_g = 2.0 * np.pi * t.guideway_frequency

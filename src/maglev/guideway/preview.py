@@ -9,13 +9,14 @@ parameters of one unit's OCP:
   ``[d_gw_k, d_gw_dot_k]``, the rate being the mean rate over interval k,
   ``(d_{k+1} - d_k) / (tau_{k+1} - tau_k)`` (the OCP holds a stage's parameters over its
   interval, so its RK4 step then moves the gap by exactly the previewed change of the guideway);
-* ``ProfileStore``: the guideway as a function of track position, written by the units as they
+* ``ProfileStore``: the guideway (or its rate) as a function of track position, written by the units as they
   pass (each unit's reports joined linearly between consecutive samples) and read by the units
   behind; the most recent report of a position wins (on flexible girders the nearest unit ahead
   saw the girder most recently); a ring buffer over ``capacity`` metres of track;
 * ``VehiclePreview``: per sample, every unit reads its horizon from the store (``horizon``: what
   the units ahead reported up to the previous sample), then, once its controller has run, reports
-  the guideway it estimated at its track position (``report``);
+  the guideway it estimated at its track position, or its rate (``report``; with rates the
+  horizon integrates them, ``integrated_horizon``);
 * ``GuidewayMap`` and ``MapPreview``: a stored map of the rigid profile with a stated error
   (``[preview]`` of the parameter file: offset, noise, misalignment in position) and the horizon
   read from it.
@@ -40,7 +41,7 @@ from maglev.config.sections import PreviewParams
 from maglev.guideway.profile import GuidewayProfile
 
 __all__ = ["GuidewayMap", "MapPreview", "ProfileStore", "VehiclePreview", "advance",
-           "anchored_horizon", "guideway_map", "stage_parameters"]
+           "anchored_horizon", "guideway_map", "integrated_horizon", "stage_parameters"]
 
 
 def stage_parameters(d_nodes: np.ndarray, node_times: np.ndarray) -> np.ndarray:
@@ -313,8 +314,10 @@ class VehiclePreview:
         positions (a moving average along the track, centred, so without a lag in position):
         the estimates' sample-to-sample noise would otherwise become noise in the rates.
     reports : {"position", "rate"}
-        What the units report and the store keeps: the guideway d_gw they passed [m], whose
-        differences along the track become the horizon's rates, or their estimate of its rate
+        What the units report and the store keeps (the class default ``position``; the shipped
+        parameter file's ``[preview] vehicle_reports`` is ``rate``): the guideway d_gw they
+        passed [m], whose differences along the track become the horizon's rates, or their
+        estimate of its rate
         d_gw_dot [m/s], which the horizon integrates from the unit's own d_gw
         (``integrated_horizon``). A filter's rate estimate is not the difference of its position
         estimates (docs/preview.md): with ``rate`` the horizon takes the rates directly.
@@ -492,9 +495,13 @@ class VehiclePreview:
 
     def step(self, X: np.ndarray, d_est: np.ndarray, reported: np.ndarray | None = None
              ) -> np.ndarray:
-        """``horizon(X, d_est)``, then ``report(X, reported)`` (default ``d_est``; with
-        ``reports = "rate"`` the rates): one call per sample where the estimate is known before
-        the horizon is needed (a replay of a record)."""
+        """``horizon(X, d_est)``, then ``report(X, reported)``: one call per sample where the
+        estimate is known before the horizon is needed (a replay of a record).
+
+        ``reported`` (n,): what the units report, default ``d_est`` [m]; with ``reports =
+        "rate"`` it is required, the units' guideway rates [m/s]."""
+        if reported is None and self.reports == "rate":
+            raise ValueError("a preview of reported rates needs the rates: step(X, d, reported=rate)")
         P = self.horizon(X, d_est)
         self.report(X, d_est if reported is None else reported)
         return P

@@ -134,7 +134,7 @@ class NmpcController:
         self._p_used = used
         self.p_labels = tuple(m.p_labels)
         self._i_gw = np.array([self.p_labels.index(k) for k in ("d_gw", "d_gw_dot")])
-        self._i_offsets = slice(2, 2 + len(OFFSET_FREE_PARAMETERS))
+        self._i_offsets = np.array([self.p_labels.index(k) for k in OFFSET_FREE_PARAMETERS])
         self._i_body_ref = (self.p_labels.index("dz2_ref") if body_reference == "held"
                             and "dz2_ref" in self.p_labels else None)
         self.body_reference = body_reference
@@ -295,9 +295,9 @@ class NmpcController:
         estimator of the guideway and the disturbance (``maglev.control.estimation``), its
         ``guideway()`` and ``offset_parameters()``."""
         full = self._p
-        full[:2] = p
+        full[self._i_gw] = p
         if self._estimated and hasattr(self.estimator, "offset_parameters"):
-            full[:2] = self.estimator.guideway()
+            full[self._i_gw] = self.estimator.guideway()
             full[self._i_offsets] = self.estimator.offset_parameters()
         return full
 

@@ -28,4 +28,5 @@ def controller_config(controller, weights: str) -> dict:  # noqa: ANN001 - any N
         "u_bounds": list(spec.u_bounds), "nlp_tol": spec.nlp_tol, "max_sqp_iter": spec.max_sqp_iter,
         "qp_solver_cond_N": spec.qp_solver_cond_N, "U_nom": controller.U_nom,
         "I_nom": spec.model.I_nom, "solver_options": {k: str(v) for k, v in spec.solver_options.items()},
+        "body_reference": getattr(controller, "body_reference", "guideway"),
     }

@@ -6,9 +6,9 @@ Per sample t_k: measure every unit (``MultibodyPlant.measure``) and read its sen
 signals (``unit_signals``), gather the 48 voltages, integrate the plant over the sample with them
 held. With a guideway preview (``maglev.guideway.preview.VehiclePreview``)
 every unit gets its horizon from what the units ahead reported up to the previous sample
-(``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2)), then reports the guideway its
-controller used at its track position: its estimator's estimate, or, under perfect measurement,
-the true d_gw of p.
+(``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2)), then reports at its track
+position the guideway its controller used (its estimator's estimate, or, under perfect
+measurement, the true d_gw of p), or, for a preview of rates, its guideway rate (``_reported``).
 Time is accounted separately for the plant, the controllers (the bank's
 call: solves plus, for a ``ProcessBank``, the pipe round trip) and the rest (measurement,
 recording: Python overhead). A Ctrl-C, a lost gap or a non-finite state stops the run and keeps
@@ -119,15 +119,15 @@ def unit_measurements(m: Measurement, s_nom: float, I_nom: np.ndarray, dz2_offse
     return meas, p
 
 
-def _reported(preview, stats: np.ndarray, i_st: dict[str, int], m: Measurement  # noqa: ANN001
-              ) -> np.ndarray:
-    """What each unit tells a vehicle preview (n_units,): the guideway its controller used (its
-    estimator's estimate, or p), or with ``preview.reports == "rate"`` its estimator's guideway
-    rate, the true one where no estimator runs (perfect measurement)."""
+def _reported(preview, stats: np.ndarray, i_st: dict[str, int], m: Measurement,  # noqa: ANN001
+              perfect: bool) -> np.ndarray:
+    """What each unit tells a vehicle preview (n_units,): the guideway its controller used [m]
+    (its estimator's estimate, or p), or with ``preview.reports == "rate"`` its guideway rate
+    [m/s]: the estimator's, or under perfect measurement (``perfect``) the true one. A NaN (a
+    filter that failed) is passed on: the store skips it, no truth stands in for an estimate."""
     if getattr(preview, "reports", "position") != "rate":
         return stats[:, i_st["guideway"]]
-    rate = stats[:, i_st["est_d_gw_dot"]]
-    return np.where(np.isfinite(rate), rate, m["d_gw_dot"])
+    return m["d_gw_dot"] if perfect else stats[:, i_st["est_d_gw_dot"]]
 
 
 def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa: ANN001
@@ -189,6 +189,7 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
     sensors.reset()
     timing = LoopTiming()
     i_st = {k: i for i, k in enumerate(STAT_LABELS)}
+    perfect = plant.params.estimation.method == "perfect"
     start = time.perf_counter()
     outcome = None
     try:
@@ -206,7 +207,7 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
             U, stats = bank.step(t, meas, p) if P is None else bank.step(t, meas, p, P)
             t2 = time.perf_counter()
             if preview is not None:
-                preview.report(X_track, _reported(preview, stats, i_st, m))
+                preview.report(X_track, _reported(preview, stats, i_st, m, perfect))
             rec.append(gap=m["s"], gap_error=m["s"] - s_nom, z1ddot=m["z1ddot"], dz2=signals["dz2"],
                        current=m["I"], voltage=U, d_gw=m["d_gw"],
                        solve_time=stats[:, i_st["time_tot"]], wall_time=stats[:, i_st["wall"]],
