@@ -5,7 +5,9 @@
 For runs of different lengths (one stopped early) both are cut to the shorter one. Prints one
 JSON object: per file the gap RMSE per unit [mm], the car-body RMS, its 1-5 Hz band RMS and its
 ISO 2631 Wk-weighted RMS per section [m/s^2], failed solves, the voltage at a bound and above
-250 Hz, the gaps' range and mean offsets; and the ratios preview / none (gap RMSE per unit and its
+250 Hz, the gaps' range and mean offsets, the voltage around the vehicle's 50 Hz primary mode of a
+front, a middle and a rear unit per 5 s (an oscillation handed back along the vehicle grows
+there); and the ratios preview / none (gap RMSE per unit and its
 range over the units with at least 50 ms of the vehicle ahead, units 6-47, and over units 7-47).
 With ``--plots`` it draws, for a front, a middle and a rear unit, the voltage, current and gap
 of both runs (whole ride and a 50 ms window) and their spectra.
@@ -24,6 +26,25 @@ from maglev.analysis.comfort import wk_rms
 from maglev.analysis.multibody.metrics import summarize_multibody
 
 UNITS_PLOTTED = (7, 24, 40)
+UNITS_ALONG = (10, 25, 46)
+"""Units in the front, middle and rear section whose voltage at the primary mode is followed."""
+PRIMARY_BAND_HZ = (45.0, 56.0)
+"""Around the vehicle's 50 Hz magnet-on-chassis mode, which a preview can hand on unit to unit."""
+
+
+def primary_mode_growth(ds: xr.Dataset, window_s: float = 5.0) -> dict:
+    """RMS of the voltage in ``PRIMARY_BAND_HZ`` [V] of the units ``UNITS_ALONG``, per window of
+    ``window_s`` from 0: a value that grows window by window and unit by unit toward the rear is
+    an oscillation handed back along the vehicle."""
+    from scipy import signal
+
+    t = ds["time"].values
+    sos = signal.butter(4, PRIMARY_BAND_HZ, btype="band", fs=1.0 / float(t[1] - t[0]),
+                        output="sos")
+    u = signal.sosfiltfilt(sos, np.asarray(ds["voltage"].values, float), axis=0)
+    starts = np.arange(0.0, t[-1] - window_s / 2, window_s)
+    return {f"unit{j}": [round(float(np.sqrt(np.mean(u[(t >= a) & (t < a + window_s), j] ** 2))),
+                               1) for a in starts] for j in UNITS_ALONG}
 
 
 def signal_check(ds: xr.Dataset, settle_s: float) -> dict:
@@ -58,7 +79,8 @@ def summary(ds: xr.Dataset, settle_s: float) -> dict:
             "gap_rmse_mm": [round(v * 1e3, 4) for v in s["gap_rmse"]],
             "sections": {k: {**v, "wk_rms": wk[k]} for k, v in s["sections"].items()},
             "solver_failures": s["solver_failures"], "fallback_steps": s["fallback_steps"],
-            "signals": signal_check(ds, settle_s)}
+            "signals": signal_check(ds, settle_s),
+            "primary_mode_voltage_rms_per_5s": primary_mode_growth(ds)}
 
 
 def plots(runs: dict[str, xr.Dataset], out: Path) -> None:

@@ -242,7 +242,7 @@ class PreviewParams(Section):
         "ahead that passed its whole horizon) instead of the most recent report of each track "
         "position (``VehiclePreview`` with ``one_source``)")
     vehicle_smoothing: int = Field(
-        10, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
+        20, ge=1, le=1000, description="vehicle preview: every unit reports the mean of its last "
         "this many guideway estimates, at the mean of their positions [samples]")
     vehicle_reports: Literal["rate", "position"] = Field(
         "rate", description="vehicle preview: what each unit reports and the units behind read: "
