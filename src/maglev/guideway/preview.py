@@ -447,7 +447,8 @@ class VehiclePreview:
             Track positions of the units' magnets now [m].
         d_anchor : numpy.ndarray, shape (n,)
             The guideway at each magnet now [m] the horizon starts from (``anchored_horizon``).
-            The control models use only the rates, which do not depend on it.
+            The controllers use only the rates and the increments from node 0 (the held body
+            reference), which do not depend on it.
 
         Returns
         -------
