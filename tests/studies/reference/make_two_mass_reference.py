@@ -28,7 +28,8 @@ FRACTION_KEYS = ("voltage_at_bound_frac", "voltage_hf_frac")
 COUNT_KEYS = ("solver_failures",)
 """Compared exactly."""
 SETTINGS = ("controller.electrical", "controller.magnet_eval", "controller.nlp_tol", "magnet.kind",
-            "magnet.tau_eddy", "scenario.plant_dt", "scenario.seed", "estimation.method")
+            "magnet.tau_eddy", "scenario.plant_dt", "scenario.seed", "estimation.method",
+            "estimation.gap_integral_time")
 """Parameters recorded beside the numbers (what the numbers depend on most)."""
 OUT = Path(__file__).with_name("two_mass_short.json")
 
