@@ -9,8 +9,8 @@ parameters of one unit's OCP:
   ``[d_gw_k, d_gw_dot_k]``, the rate being the mean rate over interval k,
   ``(d_{k+1} - d_k) / (tau_{k+1} - tau_k)`` (the OCP holds a stage's parameters over its
   interval, so its RK4 step then moves the gap by exactly the previewed change of the guideway);
-* ``ProfileStore``: the guideway (or its rate) as a function of track position, written by the units as they
-  pass (each unit's reports joined linearly between consecutive samples) and read by the units
+* ``ProfileStore``: the guideway (or its rate) as a function of track position, written by the
+  units as they pass (each unit's reports joined linearly between consecutive samples) and read by the units
   behind; the most recent report of a position wins (on flexible girders the nearest unit ahead
   saw the girder most recently); a ring buffer over ``capacity`` metres of track;
 * ``VehiclePreview``: per sample, every unit reads its horizon from the store (``horizon``: what
@@ -317,9 +317,8 @@ class VehiclePreview:
         What the units report and the store keeps (the class default ``position``; the shipped
         parameter file's ``[preview] vehicle_reports`` is ``rate``): the guideway d_gw they
         passed [m], whose differences along the track become the horizon's rates, or their
-        estimate of its rate
-        d_gw_dot [m/s], which the horizon integrates from the unit's own d_gw
-        (``integrated_horizon``). A filter's rate estimate is not the difference of its position
+        estimate of its rate d_gw_dot [m/s], which the horizon integrates from the unit's own
+        d_gw (``integrated_horizon``). A filter's rate estimate is not the difference of its position
         estimates (docs/preview.md): with ``rate`` the horizon takes the rates directly.
 
     Attributes
