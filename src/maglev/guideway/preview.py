@@ -10,9 +10,10 @@ parameters of one unit's OCP:
   ``(d_{k+1} - d_k) / (tau_{k+1} - tau_k)`` (the OCP holds a stage's parameters over its
   interval, so its RK4 step then moves the gap by exactly the previewed change of the guideway);
 * ``ProfileStore``: the guideway (or its rate) as a function of track position, written by the
-  units as they pass (each unit's reports joined linearly between consecutive samples) and read by the units
-  behind; the most recent report of a position wins (on flexible girders the nearest unit ahead
-  saw the girder most recently); a ring buffer over ``capacity`` metres of track;
+  units as they pass (each unit's reports joined linearly between consecutive samples) and read
+  by the units behind; the most recent report of a position wins (on flexible girders the
+  nearest unit ahead saw the girder most recently); a ring buffer over ``capacity`` metres of
+  track;
 * ``VehiclePreview``: per sample, every unit reads its horizon from the store (``horizon``: what
   the units ahead reported up to the previous sample), then, once its controller has run, reports
   the guideway it estimated at its track position, or its rate (``report``; with rates the
