@@ -23,6 +23,7 @@ import numpy as np
 import xarray as xr
 
 from maglev.analysis.comfort import wk_rms
+from maglev.analysis.metrics import sample_rate, voltage_bounds, voltage_chatter
 from maglev.analysis.multibody.metrics import summarize_multibody
 
 UNITS_PLOTTED = (7, 24, 40)
@@ -48,22 +49,21 @@ def primary_mode_growth(ds: xr.Dataset, window_s: float = 5.0) -> dict:
 
 
 def signal_check(ds: xr.Dataset, settle_s: float) -> dict:
-    """Per-unit voltage and gap health after ``settle_s``: the largest share of samples within
-    1 V of a bound and of the voltage variance above 250 Hz over the units, the median voltage
-    step [V], the gap error's mean per unit (min, max) [mm] and the gaps' range [mm]."""
+    """Per-unit voltage and gap health after ``settle_s`` (``voltage_chatter`` of each unit): the
+    largest share of samples at a bound and of the voltage variance above ``CHATTER_HZ`` over the
+    units, the median voltage step of all units [V], the gap error's mean per unit (min, max)
+    [mm] and the gaps' range [mm]."""
     w = ds.sel(time=slice(settle_s, None))
     u = np.asarray(w["voltage"].values, float)
-    lo, hi = float(np.min(u)), float(np.max(u))
-    at = np.mean((np.abs(u) >= 439.0), axis=0)
-    x = u - u.mean(axis=0)
-    P = np.abs(np.fft.rfft(x, axis=0)) ** 2
-    f = np.fft.rfftfreq(x.shape[0], 1e-3)
-    hf = P[f > 250].sum(axis=0) / P.sum(axis=0)
+    fs, bounds = sample_rate(ds), voltage_bounds(ds)
+    per_unit = [voltage_chatter(u[:, j], fs, bounds) for j in range(u.shape[1])]
+    at = np.array([c["voltage_at_bound_frac"] for c in per_unit])
+    hf = np.array([c["voltage_hf_frac"] for c in per_unit])
     e = np.asarray(w["gap_error"].values, float)
     gap = np.asarray(w["gap"].values, float)
-    return {"voltage_range_V": [lo, hi], "at_bound_max": float(at.max()),
+    return {"voltage_range_V": [float(np.min(u)), float(np.max(u))], "at_bound_max": float(at.max()),
             "above_250Hz_max": float(hf.max()), "above_250Hz_median": float(np.median(hf)),
-            "median_step_V": float(np.median(np.abs(np.diff(u, axis=0)))),
+            "median_step_V": voltage_chatter(u, fs, bounds)["voltage_step_median_V"],
             "gap_error_mean_mm": [float(e.mean(axis=0).min() * 1e3),
                                   float(e.mean(axis=0).max() * 1e3)],
             "gap_mm": [float(gap.min() * 1e3), float(gap.max() * 1e3)]}
