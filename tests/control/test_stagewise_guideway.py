@@ -166,3 +166,52 @@ def test_real_time_iterations_hold_the_body_reference_of_the_moved_horizon(param
     moved = advance(P, rti.node_times, 1e-3)[:, 0]
     np.testing.assert_allclose(np.array(rti.io.P)[:, rti.p_labels.index("dz2_ref")],
                                moved[0] - moved, rtol=0, atol=1e-15)
+
+
+def _local_preview(P: np.ndarray, node_times: np.ndarray, felt: float) -> np.ndarray:
+    """``P`` (N + 1, 2) with the local part of a shared body: all but ``felt`` of the increments
+    (a body that feels ``felt`` of this unit's guideway ahead)."""
+    local = (1.0 - felt) * (P[:, 0] - P[0, 0])
+    return np.concatenate([P, stage_parameters(local, node_times)], axis=1)
+
+
+def test_a_shared_body_lets_the_magnet_follow_a_guideway_rise_it_does_not_feel(params):
+    """The guideway rises 1 mm ahead, the multibody study's weights. With its own share of the
+    body (the paper's model) following the rise would pull the body along, so the plan trades
+    gap for comfort: the magnet follows 0.09 mm of it within 50 ms. The less of the rise the
+    body feels (the local part: the rest of the units' guideway stays), the closer the plan
+    follows it; a local part of zero is the paper's plan bit for bit. The local part reaches
+    the solver stage by stage."""
+    c2m = build_controller("C2M", params, weights="multibody-study")
+    P = _ramp_preview(c2m, rise=1e-3, start=5, stop=15)
+    i_ds = c2m.spec.model.x_labels.index("ds")
+    gap, plans = {}, {}
+    for felt in (None, 1.0, 0.5, 0.0):
+        c2m.reset()
+        pv = P if felt is None else _local_preview(P, c2m.node_times, felt)
+        c2m.step_state(0.0, c2m.spec.model.x_nom, np.zeros(2), preview=pv)
+        _, X, U = c2m.predicted_trajectory()
+        plans[felt] = (X, U)
+        gap[felt] = np.sqrt(np.mean(X[:, i_ds] ** 2))
+    i_local = [c2m.p_labels.index("d_local"), c2m.p_labels.index("d_local_dot")]
+    np.testing.assert_array_equal(np.array(c2m.io.P)[:, i_local], pv[:, 2:])
+    np.testing.assert_array_equal(plans[1.0][0], plans[None][0])
+    np.testing.assert_array_equal(plans[1.0][1], plans[None][1])
+    # planned gap error RMS over the horizon: own 0.81 mm, half felt 0.51 mm, none felt 0.34 mm
+    assert gap[0.0] < 0.8 * gap[0.5] and gap[0.5] < 0.8 * gap[None]
+
+
+def test_real_time_iterations_take_the_local_part_from_the_moved_horizons_start(params):
+    """In the preparation the local part is moved on by one sample and taken from the moved
+    horizon's start: the spring at node 0 is the measured one."""
+    rti = build_controller("C2M-RTI", params)
+    rti.reset()
+    P = _local_preview(_ramp_preview(rti, start=0, stop=30), rti.node_times, felt=0.25)
+    rti.step_state(0.0, rti.spec.model.x_nom, np.zeros(2), preview=P)
+    rti.prepare()
+    i_local = [rti.p_labels.index("d_local"), rti.p_labels.index("d_local_dot")]
+    moved = advance(P[:, 2:], rti.node_times, 1e-3)
+    got = np.array(rti.io.P)[:, i_local]
+    assert moved[0, 0] > 0.0 and got[0, 0] == 0.0
+    np.testing.assert_allclose(got[:, 0], moved[:, 0] - moved[0, 0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got[:, 1], moved[:, 1], rtol=0, atol=1e-15)

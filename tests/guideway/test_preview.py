@@ -11,6 +11,7 @@ from maglev.guideway.preview import (
     GuidewayMap,
     MapPreview,
     ProfileStore,
+    SharedBody,
     VehiclePreview,
     advance,
     anchored_horizon,
@@ -355,3 +356,71 @@ def test_map_from_the_shipped_parameters():
 def test_a_noisy_map_needs_a_finite_track():
     with pytest.raises(ValueError, match="finite track"):
         GuidewayMap(_bending(), noise_std=1e-5)
+
+
+def _hat_shapes(x_units: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Continuous piecewise-linear shapes on ``nodes`` (decreasing, like the vehicle's x)."""
+    eye = np.eye(nodes.size)
+    return np.stack([np.interp(-x_units, -nodes, eye[j]) for j in range(nodes.size)], axis=1)
+
+
+def test_the_local_part_is_what_the_rigid_bodies_cannot_follow():
+    """Increments that are a rigid-body motion of the bodies (a heave and a pitch here) have no
+    local part; a bump under one unit is mostly local, and what is local is orthogonal to every
+    shape (the bodies feel none of it, to the least-squares fit). Node 0 is zero (increments)."""
+    x_units = 12.0 - 1.5 * np.arange(16)
+    B = _hat_shapes(x_units, np.array([12.5, -12.5]))
+    body = SharedBody(B)
+    rigid = (1e-3 + 2e-5 * x_units)[:, None] * (TAU / TAU[-1])[None, :]
+    np.testing.assert_allclose(body.local(rigid), 0.0, rtol=0, atol=1e-17)
+    bump = np.zeros((16, TAU.size))
+    bump[5] = 1e-4 * np.sin(np.pi * TAU / TAU[-1]) ** 2 + 3e-3  # an offset at node 0 cancels
+    local = body.local(bump)
+    np.testing.assert_array_equal(local[:, 0], 0.0)
+    np.testing.assert_allclose(B.T @ local, 0.0, rtol=0, atol=1e-18)
+    inc = bump[5] - bump[5, 0]
+    # the unit keeps all but its leverage in the fit (two shapes over 16 units: about 1/8)
+    leverage = (B @ np.linalg.pinv(B))[5, 5]
+    np.testing.assert_allclose(local[5], (1.0 - leverage) * inc, rtol=1e-12, atol=0)
+    assert 0.05 < leverage < 0.2
+    # the others see the bump's fit with the opposite sign: the body rises under them
+    assert np.all(np.sign(local[np.arange(16) != 5, 25]) <= 0) and local[0, 25] != 0.0
+
+
+def test_only_known_increments_enter_the_fit():
+    """Units whose horizon is not known (held constant: the front units) do not pull the fit
+    toward a flat guideway: a heave known by half the units is still a rigid motion, and a
+    failed unit's NaN stays its own."""
+    x_units = 12.0 - 1.5 * np.arange(16)
+    body = SharedBody(_hat_shapes(x_units, np.array([12.5, -12.5])))
+    heave = np.tile(1e-4 * TAU / TAU[-1], (16, 1))
+    n_known = np.where(np.arange(16) < 8, 0, TAU.size)
+    heave[:8] = 0.0  # what the loop hands the units that know nothing: the guideway held
+    local = body.local(heave, n_known)
+    np.testing.assert_allclose(local[8:], 0.0, rtol=0, atol=1e-18)
+    np.testing.assert_allclose(local[:8], -heave[8:], rtol=1e-12, atol=1e-20)  # they feel it
+    assert np.abs(body.local(heave)[8:]).max() > 1e-5  # the plain fit would have made it local
+    heave[3] = np.nan
+    out = body.local(heave, n_known)
+    assert np.all(np.isnan(out[3])) and np.all(np.isfinite(np.delete(out, 3, axis=0)))
+    with pytest.raises(ValueError, match="16 units"):
+        body.local(heave[:8])
+
+
+def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
+    """The first two columns are the plain horizon; the other two the local part of its
+    increments (``SharedBody.local`` over the known nodes) as stage parameters."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    plain = VehiclePreview(TAU, V, one_source=True)
+    shared = VehiclePreview(TAU, V, one_source=True, body_shapes=shapes)
+    assert (plain.columns, shared.columns) == (2, 4)
+    for k in range(200):
+        X = x_units + V * DELTA * k
+        P0 = plain.step(X, _sine(X))
+        P = shared.step(X, _sine(X))
+    np.testing.assert_array_equal(P[..., :2], P0)
+    assert shared.known_nodes[0] == 0 and shared.known_nodes[-1] == TAU.size
+    local = SharedBody(shapes).local(P0[..., 0], shared.known_nodes)
+    np.testing.assert_allclose(P[..., 2:], stage_parameters(local, TAU), rtol=0, atol=1e-15)
+    assert np.max(np.abs(P[8:, :, 2])) > 1e-5  # the 3 m wave (0.1 mm) is local: 16 units span 25 m

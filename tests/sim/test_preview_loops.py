@@ -116,14 +116,15 @@ def test_multibody_loop_hands_each_unit_what_the_units_ahead_passed():
 
 
 def test_worker_messages_keep_measurements_parameters_and_preview():
+    # a plain preview has two columns per node, a shared body's four (its local part)
     rng = np.random.default_rng(0)
-    meas, p, P = rng.normal(size=(3, 5)), rng.normal(size=(3, 2)), rng.normal(size=(3, 51, 2))
-    for preview in (None, P):
+    meas, p = rng.normal(size=(3, 5)), rng.normal(size=(3, 2))
+    for preview in (None, rng.normal(size=(3, 51, 2)), rng.normal(size=(3, 51, 4))):
         t, m2, p2, P2 = _unpack(np.frombuffer(_pack(0.25, meas, p, preview), dtype=float), 3)
         assert t == 0.25
         np.testing.assert_array_equal(m2, meas)
         np.testing.assert_array_equal(p2, p)
-        assert (P2 is None) if preview is None else np.array_equal(P2, P)
+        assert (P2 is None) if preview is None else np.array_equal(P2, preview)
 
 
 def test_a_vehicle_preview_on_one_unit_fails_before_any_solver_is_built():
@@ -164,8 +165,9 @@ def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
 
 
 @pytest.mark.acados
-def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache):
-    params = with_overrides(PARAMS, {"scenario.duration": 0.1})
+@pytest.mark.parametrize("body", ["own", "shared"])
+def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache, body):
+    params = with_overrides(PARAMS, {"scenario.duration": 0.1, "preview.vehicle_body": body})
     r = run("multibody", "C2M-RTI", params, out_dir=tmp_path, preview="vehicle", n_workers=0)
     assert r.complete and r.path.name == "multibody_C2M-RTI+vehicle.nc"
     gap = r.dataset["gap"].values

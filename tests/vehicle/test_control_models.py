@@ -96,3 +96,31 @@ def test_relative_coordinates_follow_a_moving_guideway():
 def test_dz2_nominal_is_static_spring_deflection():
     v = PARAMS.vehicle
     assert dz2_nominal(v) - v.s_nom == pytest.approx(v.m2 * v.g / v.c_k)
+
+
+def test_the_local_part_of_the_guideway_is_what_the_body_does_not_feel():
+    """The two-mass model with a shared car body (p ``d_local``, ``d_local_dot``): a magnet
+    displaced by the local part (and moving at its rate) pulls the body as the magnet at rest
+    without it; zero is the paper's model bit for bit."""
+    from maglev.vehicle.control_model import PARAMETER_LABELS
+
+    m = two_mass_model(PARAMS.vehicle, _magnet())
+    f = m.function()
+    i = {k: PARAMETER_LABELS.index(k) for k in ("d_local", "d_local_dot")}
+    x = m.x_nom.copy()
+    x[1] += 2e-4  # the body 0.2 mm off its rest, so the spring acts
+    p = np.zeros(m.n_p)
+    base = np.array(f(x, 0.0, p)[0]).ravel()
+    np.testing.assert_array_equal(base, np.array(f(x, 0.0, full_parameters(np.zeros(2)))[0]).ravel())
+    x_moved = x.copy()
+    x_moved[0] += 1e-3   # the magnet 1 mm lower (ds: the guideway held) ...
+    x_moved[2] += 0.05   # ... and moving down at 5 cm/s
+    p_local = p.copy()
+    p_local[i["d_local"]], p_local[i["d_local_dot"]] = 1e-3, 0.05
+    i_z2ddot = m.y_labels.index("z2ddot")
+    felt = np.array(f(x_moved, 0.0, p)[1]).ravel()[i_z2ddot]
+    unfelt = np.array(f(x_moved, 0.0, p_local)[1]).ravel()[i_z2ddot]
+    at_rest = np.array(f(x, 0.0, p)[1]).ravel()[i_z2ddot]
+    assert unfelt == pytest.approx(at_rest, rel=1e-12)
+    c_k, c_d = m.info["c_k"], m.info["c_d"]
+    assert felt - at_rest == pytest.approx((c_k * 1e-3 + c_d * 0.05) / PARAMS.vehicle.m2, rel=1e-9)

@@ -215,8 +215,8 @@ class ControllerParams(Section):
 
 
 class PreviewParams(Section):
-    """The error of a stored guideway map (``controller.preview = "map"``), and the vehicle
-    preview's span correction (``controller.preview = "vehicle"``).
+    """The error of a stored guideway map (``controller.preview = "map"``), and how the vehicle
+    preview works (``controller.preview = "vehicle"``).
 
     The map is the rigid profile of the line as an earlier ride measured it: the true profile
     shifted along the track by ``map_misalignment`` (the vehicle's position against the map's),
@@ -248,6 +248,12 @@ class PreviewParams(Section):
         "rate", description="vehicle preview: what each unit reports and the units behind read: "
         "its estimate of the guideway's rate, which their horizons integrate ('rate'), or of the "
         "guideway's position, whose differences become the rates ('position')")
+    vehicle_body: Literal["own", "shared"] = Field(
+        "own", description="vehicle preview: each unit's controller model carries its own share "
+        "of the car body, which feels every guideway increment ahead the magnet follows ('own', "
+        "the paper's two-mass model), or the body the units share, which feels only the "
+        "rigid-body fit of all units' increments ('shared': the local rest is passed to the "
+        "model, ``SharedBody``)")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "

@@ -41,8 +41,8 @@ import numpy as np
 from maglev.config.sections import PreviewParams
 from maglev.guideway.profile import GuidewayProfile
 
-__all__ = ["GuidewayMap", "MapPreview", "ProfileStore", "VehiclePreview", "advance",
-           "anchored_horizon", "guideway_map", "integrated_horizon", "stage_parameters"]
+__all__ = ["GuidewayMap", "MapPreview", "ProfileStore", "SharedBody", "VehiclePreview",
+           "advance", "anchored_horizon", "guideway_map", "integrated_horizon", "stage_parameters"]
 
 
 def stage_parameters(d_nodes: np.ndarray, node_times: np.ndarray) -> np.ndarray:
@@ -95,6 +95,83 @@ def advance(P: np.ndarray, node_times: np.ndarray, dt: float) -> np.ndarray:
     tau = np.asarray(node_times, dtype=float)
     d = np.asarray(P, dtype=float)[:, 0]
     return stage_parameters(np.interp(tau + dt, tau, d), tau)
+
+
+class SharedBody:
+    """The part of every unit's guideway ahead that the car bodies do not feel.
+
+    The bodies ride on all units' suspensions as rigid bodies: if every magnet follows its own
+    guideway increment, a body moves with the least-squares fit of those increments by its
+    rigid-body shapes (``maglev.vehicle.multibody.layout.body_shapes``), not with each unit's own
+    increment. What is left after the fit is each unit's local part.
+
+    Only increments that are known enter the fit: where a unit's horizon holds the guideway
+    constant because nothing is known (the front units, the first samples of a ride), a zero
+    increment would pull the fit toward a flat guideway.
+
+    Parameters
+    ----------
+    shapes : numpy.ndarray, shape (n, n_shapes)
+        The bodies' rigid-body shapes at the units [-].
+    """
+
+    def __init__(self, shapes: np.ndarray) -> None:
+        self.shapes = np.asarray(shapes, dtype=float)
+        if self.shapes.ndim != 2 or self.shapes.shape[0] < 1:
+            raise ValueError(f"shapes need shape (n_units, n_shapes), got {self.shapes.shape}")
+        self._pinv: dict[bytes, np.ndarray] = {}
+
+    @property
+    def n_units(self) -> int:
+        """Units the shapes are for."""
+        return self.shapes.shape[0]
+
+    def _fit(self, used: np.ndarray) -> np.ndarray:
+        """The fit (n, n) of a pattern at the ``used`` units (bool (n,)) evaluated at every unit:
+        ``B pinv(B_used)`` with zero columns for the others; cached (the patterns repeat)."""
+        key = used.tobytes()
+        if key not in self._pinv:
+            fit = np.zeros((self.n_units, self.n_units))
+            if used.any():
+                fit[:, used] = self.shapes @ np.linalg.pinv(self.shapes[used])
+            self._pinv[key] = fit
+        return self._pinv[key]
+
+    def local(self, d_nodes: np.ndarray, n_known: np.ndarray | None = None) -> np.ndarray:
+        """Each unit's local part of its guideway ahead.
+
+        Parameters
+        ----------
+        d_nodes : numpy.ndarray, shape (n, N + 1)
+            Every unit's guideway at its horizon's nodes [m].
+        n_known : numpy.ndarray of int, shape (n,), optional
+            How many of each unit's first nodes are known (``VehiclePreview.known_nodes``); the
+            fit at node k uses the units that know it. Default: all.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, N + 1)
+            The increments ``d_k - d_0`` less their fit at each node [m]; zero at node 0. A
+            non-finite increment does not enter the fit and stays non-finite.
+        """
+        d = np.asarray(d_nodes, dtype=float)
+        if d.shape[0] != self.n_units:
+            raise ValueError(f"the body shapes are for {self.n_units} units, got {d.shape[0]}")
+        inc = d - d[:, :1]
+        bad = ~np.isfinite(inc)
+        known = ~bad
+        if n_known is not None:
+            known &= np.arange(d.shape[1])[None, :] < np.asarray(n_known)[:, None]
+        known[:, 0] = ~bad[:, 0]
+        inc0 = np.where(bad, 0.0, inc)
+        local = np.empty_like(inc0)
+        patterns, which = np.unique(known.T, axis=0, return_inverse=True)
+        for j, used in enumerate(patterns):
+            nodes = np.flatnonzero(which.ravel() == j)
+            sub = inc0[:, nodes]
+            local[:, nodes] = sub - self._fit(used) @ np.where(used[:, None], sub, 0.0)
+        local[bad] = np.nan
+        return local
 
 
 def anchored_horizon(d_est: np.ndarray, stored: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -321,6 +398,12 @@ class VehiclePreview:
         estimate of its rate d_gw_dot [m/s], which the horizon integrates from the unit's own
         d_gw (``integrated_horizon``). A filter's rate estimate is not the difference of its position
         estimates (docs/preview.md): with ``rate`` the horizon takes the rates directly.
+    body_shapes : numpy.ndarray, shape (n, n_shapes), optional
+        The car bodies' rigid-body shapes at the units
+        (``maglev.vehicle.multibody.layout.body_shapes``). Given, every horizon also carries each
+        unit's local part of the guideway ahead (``SharedBody``: what the bodies do not feel
+        when every magnet follows its guideway), for controllers whose body rides on the whole
+        vehicle's suspension (``[preview] vehicle_body = "shared"``).
 
     Attributes
     ----------
@@ -350,7 +433,7 @@ class VehiclePreview:
 
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
-                 reports: str = "position") -> None:
+                 reports: str = "position", body_shapes: np.ndarray | None = None) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -369,6 +452,13 @@ class VehiclePreview:
         self._own: ProfileStore | None = None
         self.known_nodes = np.zeros(0, dtype=int)
         self.corrected_nodes = np.zeros(0, dtype=int)
+        self.body = None if body_shapes is None else SharedBody(body_shapes)
+
+    @property
+    def columns(self) -> int:
+        """Columns of a unit's horizon: 2 ([d_gw, d_gw_dot]), or 4 with ``body_shapes`` (and the
+        local part [d_local, d_local_dot])."""
+        return 2 if self.body is None else 4
 
     def reset(self) -> None:
         """Forget the reports (before a ride)."""
@@ -452,8 +542,10 @@ class VehiclePreview:
 
         Returns
         -------
-        numpy.ndarray, shape (n, N + 1, 2)
-            ``[d_gw_k, d_gw_dot_k]`` per unit and node [m, m/s] (``stage_parameters``).
+        numpy.ndarray, shape (n, N + 1, columns)
+            ``[d_gw_k, d_gw_dot_k]`` per unit and node [m, m/s] (``stage_parameters``), and with
+            ``body_shapes`` ``[d_local_k, d_local_dot_k]`` [m, m/s], the local part
+            (``SharedBody.local``) and its interval rates.
         """
         X = np.asarray(X, dtype=float).ravel()
         d_anchor = np.asarray(d_anchor, dtype=float).ravel()
@@ -469,7 +561,11 @@ class VehiclePreview:
             d_nodes = integrated_horizon(d_anchor, stored, known, self.node_times)
         else:
             d_nodes = anchored_horizon(d_anchor, stored, known)
-        return stage_parameters(d_nodes, self.node_times)
+        P = stage_parameters(d_nodes, self.node_times)
+        if self.body is None:
+            return P
+        local = self.body.local(d_nodes, self.known_nodes)
+        return np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
 
     def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
         """Every unit reports its guideway estimate ``d_est`` at its track position ``X`` [m]

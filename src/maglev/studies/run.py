@@ -155,7 +155,8 @@ def check_preview(params: ParameterSet, *, flexible: bool, n_units: int) -> None
 
 
 def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile | None,  # noqa: ANN001
-                   flexible: bool = False, n_units: int = 1, extent: float = 0.0):  # noqa: ANN201
+                   flexible: bool = False, n_units: int = 1, extent: float = 0.0,
+                   body_shapes=None):  # noqa: ANN001, ANN201
     """The guideway preview of ``params.controller.preview`` for units on the grid ``node_times``.
 
     Parameters
@@ -174,6 +175,10 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
     extent : float
         Vehicle length, front to rear magnet [m] (the vehicle preview's store covers it and the
         horizon's reach).
+    body_shapes : numpy.ndarray, shape (n_units, n_shapes), optional
+        The car bodies' rigid-body shapes at the units (``vehicle.multibody.layout.body_shapes``);
+        the vehicle preview passes the local part of the guideway with them when ``[preview]
+        vehicle_body = "shared"``.
 
     Returns
     -------
@@ -191,6 +196,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
     source = params.controller.preview
     if source == "none":
         return None
+    if source == "vehicle" and params.preview.vehicle_body == "shared" and body_shapes is None:
+        raise ValueError("[preview] vehicle_body = 'shared' needs the car bodies' shapes")
     if node_times is None:
         raise ValueError(f"controller.preview = {source!r} needs every unit on the same grid")
     speed = params.scenario.speed
@@ -201,7 +208,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
         return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0),
                               span=params.guideway.span if correct else None,
                               one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing,
-                              reports=pv.vehicle_reports)
+                              reports=pv.vehicle_reports,
+                              body_shapes=body_shapes if pv.vehicle_body == "shared" else None)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
@@ -291,6 +299,7 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
                    on_ready: Callable[[float], None] | None, n_workers: int) -> RunResult:
     from maglev.sim.multibody.control import controller_bank
     from maglev.sim.multibody.loop import run_multibody_loop
+    from maglev.vehicle.multibody.layout import body_shapes
 
     plant = build_multibody_plant(params, study)
     check_preview(params, flexible=plant.flexible, n_units=plant.n_units)
@@ -298,10 +307,12 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
     try:
         if on_ready is not None:
             on_ready(bank.build_seconds)
-        x_mag = plant.vehicle.layout.x_magnet
+        layout = plant.vehicle.layout
+        x_mag = layout.x_magnet
         preview = preview_source(params, bank.node_times, profile=plant.profile,
                                  flexible=plant.flexible, n_units=plant.n_units,
-                                 extent=float(x_mag.max() - x_mag.min()))
+                                 extent=float(x_mag.max() - x_mag.min()),
+                                 body_shapes=body_shapes(layout, params.multibody.coupling))
         rec, outcome, timing = run_multibody_loop(plant, bank, params.scenario.duration,
                                                   progress=progress, throw=False, preview=preview)
         configs = bank.configs(study.weights)

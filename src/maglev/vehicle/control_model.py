@@ -19,15 +19,24 @@ magnet F_d [N] (a load mismatch, a force error of the magnet model), and the shi
 current reference dI_ref [A] and input reference du_ref [V] that hold the nominal gap under it
 (``maglev.control.estimation.OffsetFreeTarget``). All zero: the paper's controller."""
 
-PREVIEW_PARAMETERS = ("dz2_ref",)
-"""The shift of the cost's body-position reference (output ``dz2``) at a stage [m] (p[5]). dz2 is
-the body relative to the guideway at that stage, so with a guideway given per stage (a preview)
-the paper's cost would ask the body to follow the guideway ahead; with dz2_ref = -(d_gw_k - d_gw_0)
-the body is held where it is relative to the guideway at the horizon's start instead
-(``[preview] body_reference``). Zero: the paper's cost (with the guideway held the two agree)."""
+PREVIEW_PARAMETERS = ("dz2_ref", "d_local", "d_local_dot")
+"""What a preview tells a stage beyond the guideway (p[5:8]).
+
+* ``dz2_ref``: the shift of the cost's body-position reference (output ``dz2``) [m]. dz2 is the
+  body relative to the guideway at that stage, so with a guideway given per stage (a preview)
+  the paper's cost would ask the body to follow the guideway ahead; with dz2_ref = -(d_gw_k -
+  d_gw_0) the body is held where it is relative to the guideway at the horizon's start instead
+  (``[preview] body_reference``).
+* ``d_local``, ``d_local_dot``: the part of this unit's guideway increment ahead (from node 0)
+  that its car body does not feel, and its rate [m, m/s]. On a vehicle whose bodies ride on
+  many units, a body moves with the rigid-body fit of all units' motions, not with one unit's
+  (``maglev.guideway.preview.SharedBody``); the suspension then acts between the body and
+  the magnet less this part (``[preview] vehicle_body = "shared"``).
+
+All zero: the paper's model and cost (with the guideway held the references agree)."""
 
 PARAMETER_LABELS = GUIDEWAY_PARAMETERS + OFFSET_FREE_PARAMETERS + PREVIEW_PARAMETERS
-PARAMETER_UNITS = ("m", "m/s", "N", "A", "V", "m")
+PARAMETER_UNITS = ("m", "m/s", "N", "A", "V", "m", "m", "m/s")
 
 
 def model_parameters(symbol_type: type) -> ca.SX | ca.MX:

@@ -3,12 +3,16 @@
     m1 z1'' = m1 g - c_k (z1 - z2) - c_d (z1' - z2') - F_mag(s, I) + F_d
     m2 z2'' = m2 g + c_k (z1 - z2) + c_d (z1' - z2')
 
+(With a shared car body, ``[preview] vehicle_body = "shared"``, the suspension acts on z1 less
+the local part of the guideway ahead, p ``d_local``: ``control_model.PREVIEW_PARAMETERS``.)
+
 with z1 = s + d_gw and z2 = dz2 + d_gw (z down). State x = [ds, dz2, z1dot, z2dot, dI] as in the
 paper: ds = s - s_nom, dz2 = z2 - d_gw is the body position relative to the guideway (its
 equilibrium is dz2_nom = s_nom + m2 g / c_k, not zero, which is why the paper's y_ref holds
 dz2_nom), dI = I - I_nom. Outputs y = [s, dz2, z1ddot, z2ddot, I]. Parameters p
 (``PARAMETER_LABELS``): the guideway [d_gw, d_gw_dot], the estimated disturbance force F_d on the
-magnet (zero in the paper) and the cost-target shifts [dI_ref, du_ref] of offset-free control.
+magnet (zero in the paper), the cost-target shifts [dI_ref, du_ref] of offset-free control and
+a preview's [dz2_ref, d_local, d_local_dot] (zero in the paper).
 
 With a two-state magnet (``maglev.magnet.eddy``) the electrical part of x is that magnet's
 deviation from its equilibrium (e.g. [dI, dphi]: coil current and gap flux); I in y is always the
@@ -22,7 +26,13 @@ import numpy as np
 
 from maglev.config import VehicleParams
 from maglev.magnet.base import MagnetDynamics, MagnetModel
-from maglev.vehicle.control_model import ControlModel, cost_offset, electrical_dynamics, model_parameters
+from maglev.vehicle.control_model import (
+    PARAMETER_LABELS,
+    ControlModel,
+    cost_offset,
+    electrical_dynamics,
+    model_parameters,
+)
 
 Y_LABELS = ("s", "dz2", "z1ddot", "z2ddot", "I")
 
@@ -54,6 +64,7 @@ def two_mass_model(vehicle: VehicleParams, magnet: MagnetModel | MagnetDynamics,
     p = model_parameters(sym)
     ds, dz2, z1dot, z2dot = x[0], x[1], x[2], x[3]
     d_gw_dot, F_d = p[1], p[2]
+    d_local, d_local_dot = p[PARAMETER_LABELS.index("d_local")], p[PARAMETER_LABELS.index("d_local_dot")]
     m1, m2, g, c_k, c_d = vehicle.m1, vehicle.m2, vehicle.g, vehicle.c_k, vehicle.c_d
     I_nom = el.nominal_current(vehicle.s_nom, vehicle.load)
     U_nom = el.resistance * I_nom
@@ -63,7 +74,8 @@ def two_mass_model(vehicle: VehicleParams, magnet: MagnetModel | MagnetDynamics,
     xm = x[4:] + xm_nom
     U = U_nom + u[0]
     s_dot = z1dot - d_gw_dot
-    spring = c_k * (s - dz2) + c_d * (z1dot - z2dot)  # c_k (z1 - z2) + c_d (z1' - z2')
+    # c_k (z1 - z2) + c_d (z1' - z2'), the magnet less the local part of the guideway ahead
+    spring = c_k * (s - dz2 - d_local) + c_d * (z1dot - z2dot - d_local_dot)
     z1ddot = (m1 * g - spring - el.force(s, xm) + F_d) / m1
     z2ddot = (m2 * g + spring) / m2
     # common subexpressions once: force, rhs and coil current share the magnet's network

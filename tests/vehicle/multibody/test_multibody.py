@@ -220,3 +220,23 @@ def test_bad_layout_is_rejected_with_the_key(params):
         multibody_vehicle(_with(params, "multibody", section_length=20.0))
     with pytest.raises(ValueError, match="primary_frequency"):
         multibody_vehicle(_with(params, "multibody", primary_frequency=1.2))
+
+
+@pytest.mark.parametrize("coupling, n_shapes", [("joint", 4), ("spring", 6)])
+def test_body_shapes_span_exactly_what_the_car_bodies_can_do_at_the_magnets(params, coupling,
+                                                                          n_shapes):
+    """The model's car-body displacement at the half-magnets (``P_body_unit``: heave and pitch of
+    the bodies, the joints' constraint eliminated) and ``body_shapes`` span the same space: 3
+    bodies x 2 less one per joint, or 6 with springs between the bodies."""
+    from maglev.vehicle.multibody.layout import body_shapes
+
+    veh = multibody_vehicle(_with(params, "multibody", coupling=coupling))
+    B = body_shapes(veh.layout, coupling)
+    P = veh.P_body_unit
+    assert B.shape == (48, n_shapes)
+    assert np.linalg.matrix_rank(B) == np.linalg.matrix_rank(P) == n_shapes
+    assert np.linalg.matrix_rank(np.hstack([B, P]), tol=1e-9) == n_shapes
+    if coupling == "joint":  # hat functions: a partition of unity, so a heave is one combination
+        np.testing.assert_allclose(B.sum(axis=1), 1.0, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="coupling"):
+        body_shapes(veh.layout, "hinge")

@@ -13,8 +13,9 @@ Per sample ``step(t, x_meas, p)``:
 5. record status, SQP iterations, time_tot, time_qp, time_lin and the wall time of the call.
 
 Stage-wise guideway (``preview``, shape (N + 1, 2): [d_gw_k, d_gw_dot_k], see
-``guideway.preview``): the entries labelled ``d_gw``, ``d_gw_dot`` of stage k's
-parameters take row k, the others stay those of ``p``, except the body reference ``dz2_ref``
+``guideway.preview``, or (N + 1, 4) with the local part [d_local_k, d_local_dot_k] of a shared
+car body): the entries of those labels in stage k's parameters take row k, the others stay
+those of ``p``, except the body reference ``dz2_ref``
 (``maglev.vehicle.control_model.PREVIEW_PARAMETERS``): with ``body_reference = "held"`` it is
 d_gw_0 - d_gw_k, so the cost holds the body where it is relative to the guideway at the horizon's
 start instead of asking it to follow the guideway ahead. Only what changed is sent: nothing when
@@ -137,6 +138,8 @@ class NmpcController:
         self._i_offsets = np.array([self.p_labels.index(k) for k in OFFSET_FREE_PARAMETERS])
         self._i_body_ref = (self.p_labels.index("dz2_ref") if body_reference == "held"
                             and "dz2_ref" in self.p_labels else None)
+        self._i_local = (np.array([self.p_labels.index(k) for k in ("d_local", "d_local_dot")])
+                         if "d_local" in self.p_labels else None)
         self.body_reference = body_reference
         self._P = np.zeros((self.N + 1, m.n_p))
         self._P_sent = np.full((self.N + 1, m.n_p), np.nan)
@@ -223,10 +226,12 @@ class NmpcController:
             with an estimator, the mechanical states and the coil current.
         p : numpy.ndarray, shape (2,)
             [d_gw, d_gw_dot] [m, m/s], held constant over the horizon.
-        preview : numpy.ndarray, shape (N + 1, 2), optional
+        preview : numpy.ndarray, shape (N + 1, 2) or (N + 1, 4), optional
             The guideway per shooting node [d_gw_k, d_gw_dot_k] [m, m/s] (the mean rate over
             interval k; ``stage_parameters`` of ``guideway.preview``) in place of ``p`` held
-            over the horizon.
+            over the horizon; four columns add the local part of the guideway ahead
+            [d_local_k, d_local_dot_k] [m, m/s] (``guideway.preview.SharedBody``: what the
+            car body does not feel), zero with two.
         """
         t0 = time.perf_counter()
         p = self._sanitise_params(t, p)
@@ -303,19 +308,24 @@ class NmpcController:
 
     def _stages(self, t: float, p: np.ndarray, preview: np.ndarray | None) -> np.ndarray | None:
         """Stage-wise parameters (N + 1, n_p): ``p`` in every row, the guideway entries from
-        ``preview`` (N + 1, 2) and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None
-        without a preview or for a non-finite one (logged as ``nan_parameter``)."""
+        ``preview`` (N + 1, 2), its local part [d_local, d_local_dot] from columns 2-3 when it
+        has four, and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None without a
+        preview or for a non-finite one (logged as ``nan_parameter``)."""
         if preview is None:
             return None
         pv = np.asarray(preview, dtype=float)
-        if pv.shape != (self.N + 1, 2):
-            raise ValueError(f"{self.name}: preview needs shape ({self.N + 1}, 2), got {pv.shape}")
+        cols = (2, 4) if self._i_local is not None else (2,)
+        if pv.ndim != 2 or pv.shape[0] != self.N + 1 or pv.shape[1] not in cols:
+            raise ValueError(f"{self.name}: preview needs shape ({self.N + 1}, "
+                             f"{' or '.join(map(str, cols))}), got {pv.shape}")
         if not np.all(np.isfinite(pv)):
             self.log.record(t, "nan_parameter", "preview")
             return None
         P = self._P
         P[:] = p
-        P[:, self._i_gw] = pv
+        P[:, self._i_gw] = pv[:, :2]
+        if pv.shape[1] == 4:
+            P[:, self._i_local] = pv[:, 2:]
         self._hold_body_reference(P)
         return P
 

@@ -21,7 +21,8 @@ The parameters (guideway) enter the QP at the preparation: it uses p predicted o
 p_pred = [d_gw + delta d_gw_dot, d_gw_dot]; the controller model uses only d_gw_dot, which changes
 little within a sample. With a stage-wise guideway (``step(..., preview=P)``) the preparation
 uses the horizon moved on by one sample (``advance`` of ``guideway.preview``: on the uniform grid
-the rows of P moved up by one, the last position held).
+the rows of P moved up by one, the last position held; a shared car body's local part taken
+from the moved horizon's start, where it is zero).
 """
 
 from __future__ import annotations
@@ -96,6 +97,10 @@ class RtiController(NmpcController):
             P_pred, self._P_now = self._P_now, None
             if shift:
                 P_pred[:, self._i_gw] = advance(P_pred[:, self._i_gw], self.node_times, self.delta)
+                if self._i_local is not None:  # increments from the moved horizon's start
+                    local = advance(P_pred[:, self._i_local], self.node_times, self.delta)
+                    local[:, 0] -= local[0, 0]
+                    P_pred[:, self._i_local] = local
                 self._hold_body_reference(P_pred)
             self._P_pred = P_pred
         self._send_parameters(self._p_pred, self._P_pred)

@@ -9,7 +9,8 @@ unit's measurements:
                meas_s, meas_z1ddot, meas_I, meas_deflection, meas_z2ddot]   (its sensors)
     p[i]    = [d_gw, d_gw_dot]              (guideway at its own magnet)
     P[i]    = [[d_gw_k, d_gw_dot_k]]        (optional: the guideway per shooting node, (N + 1, 2),
-                                             from a preview; ``node_times`` is the units' grid)
+                                             from a preview; ``node_times`` is the units' grid;
+                                             (N + 1, 4) with a shared body's local part)
 
 and returns per unit the voltage and ``STAT_LABELS``: the solver statistics, the guideway the
 controller used (p[i][0], or its estimator's estimate: what a vehicle preview's store is told),
@@ -118,7 +119,7 @@ class LocalBank:
              ) -> tuple[np.ndarray, np.ndarray]:
         """Voltages [V] (n,) and stats (n, len(STAT_LABELS)) for measurements
         (n, len(MEAS_LABELS)), p (n, 2) and, optionally, each unit's guideway per shooting node
-        ``preview`` (n, N + 1, 2)."""
+        ``preview`` (n, N + 1, 2 or 4)."""
         U = np.empty(self.n)
         stats = np.empty((self.n, len(STAT_LABELS)))
         k = len(STEP_LABELS)
@@ -161,23 +162,24 @@ def shared_node_times(controllers: Sequence) -> np.ndarray | None:
 
 
 def _pack(t: float, meas: np.ndarray, p: np.ndarray, preview: np.ndarray | None) -> bytes:
-    """One sample's message to a worker: [t, p columns, preview nodes, meas columns, meas, p,
-    preview] (meas: every column the loop sends, ``MEAS_LABELS`` or its first few)."""
-    nodes = 0 if preview is None else preview.shape[1]
-    parts = [[t, p.shape[1], nodes, meas.shape[1]], meas.ravel(), p.ravel()]
+    """One sample's message to a worker: [t, p columns, preview nodes, preview columns, meas
+    columns, meas, p, preview] (meas: every column the loop sends, ``MEAS_LABELS`` or its first
+    few)."""
+    nodes, cols = (0, 0) if preview is None else preview.shape[1:]
+    parts = [[t, p.shape[1], nodes, cols, meas.shape[1]], meas.ravel(), p.ravel()]
     if preview is not None:
         parts.append(preview.ravel())
     return np.concatenate(parts).tobytes()
 
 
 def _unpack(a: np.ndarray, n: int) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
-    """``_pack`` undone for a bank of ``n`` units: t, meas (n, n_meas), p (n, n_p), preview or
-    None."""
-    n_p, nodes, n_meas = int(a[1]), int(a[2]), int(a[3])
-    i = 4 + n_meas * n
-    meas = a[4:i].reshape(n, n_meas)
+    """``_pack`` undone for a bank of ``n`` units: t, meas (n, n_meas), p (n, n_p), preview
+    (n, nodes, columns) or None."""
+    n_p, nodes, cols, n_meas = int(a[1]), int(a[2]), int(a[3]), int(a[4])
+    i = 5 + n_meas * n
+    meas = a[5:i].reshape(n, n_meas)
     p = a[i:i + n_p * n].reshape(n, n_p)
-    preview = a[i + n_p * n:].reshape(n, nodes, 2) if nodes else None
+    preview = a[i + n_p * n:].reshape(n, nodes, cols) if nodes else None
     return float(a[0]), meas, p, preview
 
 

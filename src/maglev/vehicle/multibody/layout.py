@@ -113,3 +113,56 @@ def vehicle_layout(vehicle: VehicleParams, magnet: MagnetParams,
         section_of_magnet=np.repeat(np.arange(n_s), n_u),
         chassis_of_magnet=chassis_of_magnet,
     )
+
+
+def body_shapes(layout: VehicleLayout, coupling: str, x: np.ndarray | None = None) -> np.ndarray:
+    """The car bodies' rigid-body displacement shapes at the half-magnets.
+
+    The car bodies move as rigid bodies (heave and pitch) on the secondary suspension, so their
+    vertical displacement along the vehicle is a combination of a few shapes. Joined by joints
+    (``coupling = "joint"``: neighbouring bodies share the joint's vertical position) it is
+    continuous and linear on each body: the hat functions on the nodes front end, joints, rear
+    end (``n_sections + 1`` shapes). Coupled by springs it is linear on each body, and the bodies
+    are independent (heave and pitch of each: ``2 n_sections`` shapes).
+
+    Parameters
+    ----------
+    layout : VehicleLayout
+    coupling : {"joint", "spring"}
+        ``MultibodyParams.coupling``.
+    x : numpy.ndarray, shape (n,), optional
+        Where to evaluate them [m, vehicle frame]; default the half-magnet centres.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n_shapes)
+        Shape values [-] (each column a unit displacement pattern).
+
+    Examples
+    --------
+    A displacement that is linear along the whole vehicle is a rigid-body motion under both
+    couplings (its fit by the shapes leaves nothing):
+
+    >>> from maglev.config import load_params
+    >>> p = load_params()
+    >>> lay = vehicle_layout(p.vehicle, p.magnet, p.multibody)
+    >>> B = body_shapes(lay, "joint")
+    >>> d = 1e-3 + 2e-5 * lay.x_magnet
+    >>> bool(np.allclose(B @ np.linalg.lstsq(B, d, rcond=None)[0], d))
+    True
+    """
+    x = layout.x_magnet if x is None else np.asarray(x, dtype=float).ravel()
+    half = layout.section_length / 2.0
+    if coupling == "joint":
+        nodes = np.concatenate([[layout.x_section[0] + half], layout.x_joint,
+                                [layout.x_section[-1] - half]])  # front to rear, decreasing
+        eye = np.eye(nodes.size)
+        return np.stack([np.interp(-x, -nodes, eye[j]) for j in range(nodes.size)], axis=1)
+    if coupling == "spring":
+        section = np.argmin(np.abs(x[:, None] - layout.x_section[None, :]), axis=1)
+        B = np.zeros((x.size, 2 * layout.n_sections))
+        rows = np.arange(x.size)
+        B[rows, 2 * section] = 1.0
+        B[rows, 2 * section + 1] = (x - layout.x_section[section]) / half
+        return B
+    raise ValueError(f"coupling must be 'joint' or 'spring', got {coupling!r}")
