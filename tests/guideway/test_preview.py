@@ -389,8 +389,8 @@ def test_the_local_part_is_what_the_rigid_bodies_cannot_follow():
 
 def test_only_known_increments_enter_the_fit():
     """Units whose horizon is not known (held constant: the front units) do not pull the fit
-    toward a flat guideway: a heave known by half the units is still a rigid motion, and a
-    failed unit's NaN stays its own."""
+    toward a flat guideway, and are told no local part: a heave known by half the units is
+    still a rigid motion, and a failed unit's NaN stays its own."""
     x_units = 12.0 - 1.5 * np.arange(16)
     body = SharedBody(_hat_shapes(x_units, np.array([12.5, -12.5])))
     heave = np.tile(1e-4 * TAU / TAU[-1], (16, 1))
@@ -398,7 +398,7 @@ def test_only_known_increments_enter_the_fit():
     heave[:8] = 0.0  # what the loop hands the units that know nothing: the guideway held
     local = body.local(heave, n_known)
     np.testing.assert_allclose(local[8:], 0.0, rtol=0, atol=1e-18)
-    np.testing.assert_allclose(local[:8], -heave[8:], rtol=1e-12, atol=1e-20)  # they feel it
+    np.testing.assert_array_equal(local[:8], 0.0)  # nothing known: the paper's model
     assert np.abs(body.local(heave)[8:]).max() > 1e-5  # the plain fit would have made it local
     heave[3] = np.nan
     out = body.local(heave, n_known)

@@ -114,7 +114,9 @@ def frontier(d_gw: np.ndarray, fs: float, m2: float, c_k: float, c_d: float, *,
 
     gap, body = np.empty(lam.size), np.empty(lam.size)
     for k, lk in enumerate(lam):
-        g = 1.0 / (1.0 + lk * A ** 2 * mu[None, :])  # the best path: Z = g D, mode by mode
+        # the best path, mode by mode: Z = g D minimises mean_units |Z - D|^2 + lam
+        # mean_bodies |A C Z|^2
+        g = 1.0 / (1.0 + lk * (n_u / n_b) * A ** 2 * mu[None, :])
         gap[k] = rms((1.0 - g) * D, n_u)
         body[k] = rms(A * ((g * D) @ CV), n_b)
     return {"weight": lam, "gap_rms": gap, "body_rms": body,

@@ -105,9 +105,13 @@ class SharedBody:
     rigid-body shapes (``maglev.vehicle.multibody.layout.body_shapes``), not with each unit's own
     increment. What is left after the fit is each unit's local part.
 
-    Only increments that are known enter the fit: where a unit's horizon holds the guideway
-    constant because nothing is known (the front units, the first samples of a ride), a zero
-    increment would pull the fit toward a flat guideway.
+    Only increments that are known enter the fit, and only they get a local part: where a unit's
+    horizon holds the guideway constant because nothing is known (the front units, the first
+    samples of a ride), a zero increment would pull the fit toward a flat guideway, and a local
+    part of minus the fit would tell the unit that the body moves under it while its guideway
+    stays, which it would counter alone (measured on the 48-unit ride: the front units then
+    shook the front body at the girder-passing frequency; docs/preview.md). Such a node keeps
+    the paper's model (local part zero).
 
     Parameters
     ----------
@@ -151,8 +155,9 @@ class SharedBody:
         Returns
         -------
         numpy.ndarray, shape (n, N + 1)
-            The increments ``d_k - d_0`` less their fit at each node [m]; zero at node 0. A
-            non-finite increment does not enter the fit and stays non-finite.
+            The increments ``d_k - d_0`` less their fit at each node [m], where known; zero at
+            node 0 and at the nodes a unit does not know. A non-finite increment does not enter
+            the fit and stays non-finite.
         """
         d = np.asarray(d_nodes, dtype=float)
         if d.shape[0] != self.n_units:
@@ -169,7 +174,7 @@ class SharedBody:
         for j, used in enumerate(patterns):
             nodes = np.flatnonzero(which.ravel() == j)
             sub = inc0[:, nodes]
-            local[:, nodes] = sub - self._fit(used) @ np.where(used[:, None], sub, 0.0)
+            local[:, nodes] = np.where(used[:, None], sub - self._fit(used) @ sub, 0.0)
         local[bad] = np.nan
         return local
 
