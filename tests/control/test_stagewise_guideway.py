@@ -215,3 +215,39 @@ def test_real_time_iterations_take_the_local_part_from_the_moved_horizons_start(
     assert moved[0, 0] > 0.0 and got[0, 0] == 0.0
     np.testing.assert_allclose(got[:, 0], moved[:, 0] - moved[0, 0], rtol=0, atol=1e-15)
     np.testing.assert_allclose(got[:, 1], moved[:, 1], rtol=0, atol=1e-15)
+
+
+def test_the_local_gap_reference_lets_the_gap_take_up_what_the_body_feels(params):
+    """The guideway rises 1 mm ahead, all of it felt by the body (a rise under the whole
+    vehicle: the local part is zero). With the gap reference at the local part (``ds_ref =
+    d_local_k - (d_gw_k - d_gw_0)`` reaches the solver) the magnet is asked to stay where it is
+    and the gap to take up the rise: the planned magnet moves far less than with the nominal
+    gap as the reference. With the whole rise local (the body feels none of it) the two
+    references are the same."""
+    from maglev.config import with_overrides
+
+    w = "multibody-study"
+    plain = build_controller("C2M", params, weights=w)
+    local = build_controller("C2M", with_overrides(params, {"preview.vehicle_gap_reference":
+                                                             "local"}), weights=w)
+    assert (plain.gap_reference, local.gap_reference) == ("guideway", "local")
+    P = _ramp_preview(plain, rise=1e-3, start=5, stop=15)
+    i_z1 = plain.spec.model.x_labels.index("z1dot")
+    travel = {}
+    for ctrl in (plain, local):
+        ctrl.reset()
+        ctrl.step_state(0.0, ctrl.spec.model.x_nom, np.zeros(2),
+                        preview=_local_preview(P, ctrl.node_times, felt=1.0))
+        _, X, _ = ctrl.predicted_trajectory()
+        travel[ctrl.gap_reference] = np.sum(np.abs(X[:-1, i_z1])) * ctrl.dt  # magnet path [m]
+    i_ref = local.p_labels.index("ds_ref")
+    np.testing.assert_allclose(np.array(local.io.P)[:, i_ref], -(P[:, 0] - P[0, 0]), atol=1e-18)
+    np.testing.assert_array_equal(np.array(plain.io.P)[:, i_ref], 0.0)
+    assert travel["local"] < 0.3 * travel["guideway"]
+    for ctrl in (plain, local):  # all of the rise local: both follow it alike
+        ctrl.reset()
+        ctrl.step_state(0.0, ctrl.spec.model.x_nom, np.zeros(2),
+                        preview=_local_preview(P, ctrl.node_times, felt=0.0))
+    np.testing.assert_allclose(np.array(local.io.P)[:, i_ref], 0.0, atol=1e-18)
+    np.testing.assert_allclose(local.predicted_trajectory()[1], plain.predicted_trajectory()[1],
+                               rtol=0, atol=1e-12)

@@ -254,6 +254,11 @@ class PreviewParams(Section):
         "the paper's two-mass model), or the body the units share, which feels only the "
         "rigid-body fit of all units' increments ('shared': the local rest is passed to the "
         "model, ``SharedBody``)")
+    vehicle_gap_reference: Literal["guideway", "local"] = Field(
+        "guideway", description="vehicle preview with a shared body: the cost's gap reference "
+        "ahead, the nominal gap ('guideway': the magnet is asked to follow all of the guideway "
+        "ahead) or the nominal gap plus what the bodies feel of it ('local': the magnet is asked "
+        "to follow only the local part, the gap takes up the rest)")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "

@@ -19,8 +19,8 @@ magnet F_d [N] (a load mismatch, a force error of the magnet model), and the shi
 current reference dI_ref [A] and input reference du_ref [V] that hold the nominal gap under it
 (``maglev.control.estimation.OffsetFreeTarget``). All zero: the paper's controller."""
 
-PREVIEW_PARAMETERS = ("dz2_ref", "d_local", "d_local_dot")
-"""What a preview tells a stage beyond the guideway (p[5:8]).
+PREVIEW_PARAMETERS = ("dz2_ref", "d_local", "d_local_dot", "ds_ref")
+"""What a preview tells a stage beyond the guideway (p[5:9]).
 
 * ``dz2_ref``: the shift of the cost's body-position reference (output ``dz2``) [m]. dz2 is the
   body relative to the guideway at that stage, so with a guideway given per stage (a preview)
@@ -32,11 +32,14 @@ PREVIEW_PARAMETERS = ("dz2_ref", "d_local", "d_local_dot")
   many units, a body moves with the rigid-body fit of all units' motions, not with one unit's
   (``maglev.guideway.preview.SharedBody``); the suspension then acts between the body and
   the magnet less this part (``[preview] vehicle_body = "shared"``).
+* ``ds_ref``: the shift of the cost's gap reference (output ``s``) [m]: with a shared body and
+  ``[preview] vehicle_gap_reference = "local"``, ds_ref = d_local_k - (d_gw_k - d_gw_0), so the
+  magnet is asked to follow only the local part and the gap to take up what the body feels.
 
 All zero: the paper's model and cost (with the guideway held the references agree)."""
 
 PARAMETER_LABELS = GUIDEWAY_PARAMETERS + OFFSET_FREE_PARAMETERS + PREVIEW_PARAMETERS
-PARAMETER_UNITS = ("m", "m/s", "N", "A", "V", "m", "m", "m/s")
+PARAMETER_UNITS = ("m", "m/s", "N", "A", "V", "m", "m", "m/s", "m")
 
 
 def model_parameters(symbol_type: type) -> ca.SX | ca.MX:
@@ -55,10 +58,10 @@ def full_parameters(p_guideway: np.ndarray, n_p: int = len(PARAMETER_LABELS)) ->
 
 def cost_offset(p: ca.SX | ca.MX, y_labels: tuple[str, ...]) -> ca.SX | ca.MX:
     """Shift of the cost residual [y; u] by the references in ``p``: dI_ref on the output ``I``,
-    dz2_ref on the output ``dz2``, du_ref on the input, zero elsewhere; shape
-    (len(y_labels) + 1,)."""
+    dz2_ref on the output ``dz2``, ds_ref on the output ``s``, du_ref on the input, zero
+    elsewhere; shape (len(y_labels) + 1,)."""
     i = {name: k for k, name in enumerate(PARAMETER_LABELS)}
-    shift = {"I": "dI_ref", "dz2": "dz2_ref"}
+    shift = {"I": "dI_ref", "dz2": "dz2_ref", "s": "ds_ref"}
     rows = [p[i[shift[name]]] if name in shift else 0.0 for name in y_labels]
     return ca.vertcat(*rows, p[i["du_ref"]])
 

@@ -156,6 +156,7 @@ def build(desc: ControllerDescription, *, cache_dir: str | None = None,
         state_box=state_box(spec.model, desc.magnet, params.vehicle.s_nom),
         compile_seconds=info.seconds if info.compiled else 0.0, build_info=info,
         estimator=estimator, body_reference=params.preview.body_reference,
+        gap_reference=params.preview.vehicle_gap_reference,
     )
 
 

@@ -78,6 +78,11 @@ class NmpcController:
         With a preview, the cost's body-position reference: relative to the guideway at the
         horizon's start (``held``) or at each stage (``guideway``: the body asked to follow the
         guideway ahead). Without a preview the two are the same (the paper's cost).
+    gap_reference : {"guideway", "local"}
+        With a preview that carries a shared body's local part, the cost's gap reference: the
+        nominal gap (``guideway``: the magnet asked to follow all of the guideway ahead) or the
+        nominal gap plus what the body feels of the increments ahead (``local``: ds_ref =
+        d_local_k - (d_gw_k - d_gw_0), the magnet asked to follow only the local part).
 
     Attributes
     ----------
@@ -98,9 +103,11 @@ class NmpcController:
     def __init__(self, name: str, spec: OcpSpec, solver, baseline, fallback_after: int,
                  state_box: tuple[np.ndarray, np.ndarray], compile_seconds: float = 0.0,
                  build_info=None, delta: float = 1e-3, estimator=None,
-                 body_reference: str = "held") -> None:
+                 body_reference: str = "held", gap_reference: str = "guideway") -> None:
         if body_reference not in ("held", "guideway"):
             raise ValueError(f"body_reference must be 'held' or 'guideway', got {body_reference!r}")
+        if gap_reference not in ("guideway", "local"):
+            raise ValueError(f"gap_reference must be 'guideway' or 'local', got {gap_reference!r}")
         m = spec.model
         self.name = name
         self.estimator = estimator
@@ -141,6 +148,9 @@ class NmpcController:
         self._i_local = (np.array([self.p_labels.index(k) for k in ("d_local", "d_local_dot")])
                          if "d_local" in self.p_labels else None)
         self.body_reference = body_reference
+        self._i_gap_ref = (self.p_labels.index("ds_ref") if gap_reference == "local"
+                           and "ds_ref" in self.p_labels and self._i_local is not None else None)
+        self.gap_reference = gap_reference
         self._P = np.zeros((self.N + 1, m.n_p))
         self._P_sent = np.full((self.N + 1, m.n_p), np.nan)
         self._stagewise = False
@@ -326,15 +336,18 @@ class NmpcController:
         P[:, self._i_gw] = pv[:, :2]
         if pv.shape[1] == 4:
             P[:, self._i_local] = pv[:, 2:]
-        self._hold_body_reference(P)
+        self._shape_references(P)
         return P
 
-    def _hold_body_reference(self, P: np.ndarray) -> None:
-        """With ``body_reference = "held"``, set dz2_ref = d_gw_0 - d_gw_k in the stage-wise
-        parameters ``P`` (N + 1, n_p), in place."""
+    def _shape_references(self, P: np.ndarray) -> None:
+        """The references a preview moves, in the stage-wise parameters ``P`` (N + 1, n_p), in
+        place: with ``body_reference = "held"`` dz2_ref = d_gw_0 - d_gw_k; with ``gap_reference
+        = "local"`` ds_ref = d_local_k - (d_gw_k - d_gw_0)."""
+        d = P[:, self._i_gw[0]]
         if self._i_body_ref is not None:
-            d = P[:, self._i_gw[0]]
             P[:, self._i_body_ref] = d[0] - d
+        if self._i_gap_ref is not None:
+            P[:, self._i_gap_ref] = P[:, self._i_local[0]] - (d - d[0])
 
     def _send_parameters(self, p: np.ndarray, P: np.ndarray | None = None) -> None:
         """Send ``p`` to every stage, or the stage-wise ``P``, where it differs from what the

@@ -29,4 +29,5 @@ def controller_config(controller, weights: str) -> dict:  # noqa: ANN001 - any N
         "qp_solver_cond_N": spec.qp_solver_cond_N, "U_nom": controller.U_nom,
         "I_nom": spec.model.I_nom, "solver_options": {k: str(v) for k, v in spec.solver_options.items()},
         "body_reference": getattr(controller, "body_reference", "guideway"),
+        "gap_reference": getattr(controller, "gap_reference", "guideway"),
     }

@@ -101,7 +101,7 @@ class RtiController(NmpcController):
                     local = advance(P_pred[:, self._i_local], self.node_times, self.delta)
                     local[:, 0] -= local[0, 0]
                     P_pred[:, self._i_local] = local
-                self._hold_body_reference(P_pred)
+                self._shape_references(P_pred)
             self._P_pred = P_pred
         self._send_parameters(self._p_pred, self._P_pred)
         self._set_phase("rti_phase", 1)
