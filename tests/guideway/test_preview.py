@@ -387,22 +387,22 @@ def test_the_local_part_is_what_the_rigid_bodies_cannot_follow():
     assert np.all(np.sign(local[np.arange(16) != 5, 25]) <= 0) and local[0, 25] != 0.0
 
 
-def test_only_known_increments_enter_the_fit():
-    """Units whose horizon is not known (held constant: the front units) do not pull the fit
-    toward a flat guideway, and are told no local part: a heave known by half the units is
-    still a rigid motion, and a failed unit's NaN stays its own."""
+def test_only_units_with_a_whole_horizon_enter_the_fit_and_get_a_local_part():
+    """Units whose horizon is not wholly known (held constant where unknown: the front units)
+    do not pull the fit toward a flat guideway and keep the paper's model: a heave known by
+    half the units is still a rigid motion; a failed unit's NaN stays its own."""
     x_units = 12.0 - 1.5 * np.arange(16)
     body = SharedBody(_hat_shapes(x_units, np.array([12.5, -12.5])))
     heave = np.tile(1e-4 * TAU / TAU[-1], (16, 1))
-    n_known = np.where(np.arange(16) < 8, 0, TAU.size)
-    heave[:8] = 0.0  # what the loop hands the units that know nothing: the guideway held
+    n_known = np.where(np.arange(16) < 8, 20, TAU.size)  # the first 8 know 20 nodes of 51
+    heave[:8, 20:] = heave[:8, 19:20]  # what the loop hands them: the last known value held
     local = body.local(heave, n_known)
     np.testing.assert_allclose(local[8:], 0.0, rtol=0, atol=1e-18)
-    np.testing.assert_array_equal(local[:8], 0.0)  # nothing known: the paper's model
-    assert np.abs(body.local(heave)[8:]).max() > 1e-5  # the plain fit would have made it local
-    heave[3] = np.nan
+    np.testing.assert_array_equal(local[:8], 0.0)  # not wholly known: the paper's model
+    assert np.abs(body.local(heave)[8:]).max() > 1e-6  # the plain fit would have made it local
+    heave[10] = np.nan
     out = body.local(heave, n_known)
-    assert np.all(np.isnan(out[3])) and np.all(np.isfinite(np.delete(out, 3, axis=0)))
+    assert np.all(np.isnan(out[10])) and np.all(np.isfinite(np.delete(out, 10, axis=0)))
     with pytest.raises(ValueError, match="16 units"):
         body.local(heave[:8])
 

@@ -105,13 +105,15 @@ class SharedBody:
     rigid-body shapes (``maglev.vehicle.multibody.layout.body_shapes``), not with each unit's own
     increment. What is left after the fit is each unit's local part.
 
-    Only increments that are known enter the fit, and only they get a local part: where a unit's
-    horizon holds the guideway constant because nothing is known (the front units, the first
-    samples of a ride), a zero increment would pull the fit toward a flat guideway, and a local
-    part of minus the fit would tell the unit that the body moves under it while its guideway
-    stays, which it would counter alone (measured on the 48-unit ride: the front units then
-    shook the front body at the girder-passing frequency; docs/preview.md). Such a node keeps
-    the paper's model (local part zero).
+    Only units whose whole horizon is known enter the fit, and only they get a local part; the
+    others keep the paper's model (local part zero). Where a unit's horizon holds the guideway
+    because nothing is known (the front units, the first samples of a ride), its zero
+    increments would pull the fit toward a flat guideway, and a local part of minus the fit
+    would tell it that the body moves under it while its guideway stays, which it would counter
+    alone (the front units then shook the front body at the girder-passing frequency). A horizon
+    known in part is no better: its known prefix grows and shrinks by a node from sample to
+    sample (0.167 m per sample over 0.05 m cells), and the local part's step there made a 330 Hz
+    line in that unit's voltage (docs/preview.md).
 
     Parameters
     ----------
@@ -123,23 +125,24 @@ class SharedBody:
         self.shapes = np.asarray(shapes, dtype=float)
         if self.shapes.ndim != 2 or self.shapes.shape[0] < 1:
             raise ValueError(f"shapes need shape (n_units, n_shapes), got {self.shapes.shape}")
-        self._pinv: dict[bytes, np.ndarray] = {}
+        self._fits: dict[bytes, np.ndarray] = {}
 
     @property
     def n_units(self) -> int:
         """Units the shapes are for."""
         return self.shapes.shape[0]
 
-    def _fit(self, used: np.ndarray) -> np.ndarray:
-        """The fit (n, n) of a pattern at the ``used`` units (bool (n,)) evaluated at every unit:
-        ``B pinv(B_used)`` with zero columns for the others; cached (the patterns repeat)."""
+    def _residual(self, used: np.ndarray) -> np.ndarray:
+        """``I - B pinv(B)`` over the ``used`` units (bool (n,)), zero rows and columns for the
+        others, shape (n, n); cached (after the first samples of a ride the set stays)."""
         key = used.tobytes()
-        if key not in self._pinv:
-            fit = np.zeros((self.n_units, self.n_units))
+        if key not in self._fits:
+            R = np.zeros((self.n_units, self.n_units))
             if used.any():
-                fit[:, used] = self.shapes @ np.linalg.pinv(self.shapes[used])
-            self._pinv[key] = fit
-        return self._pinv[key]
+                B = self.shapes[used]
+                R[np.ix_(used, used)] = np.eye(B.shape[0]) - B @ np.linalg.pinv(B)
+            self._fits[key] = R
+        return self._fits[key]
 
     def local(self, d_nodes: np.ndarray, n_known: np.ndarray | None = None) -> np.ndarray:
         """Each unit's local part of its guideway ahead.
@@ -149,33 +152,24 @@ class SharedBody:
         d_nodes : numpy.ndarray, shape (n, N + 1)
             Every unit's guideway at its horizon's nodes [m].
         n_known : numpy.ndarray of int, shape (n,), optional
-            How many of each unit's first nodes are known (``VehiclePreview.known_nodes``); the
-            fit at node k uses the units that know it. Default: all.
+            How many of each unit's first nodes are known (``VehiclePreview.known_nodes``); only
+            units that know all N + 1 count. Default: all do.
 
         Returns
         -------
         numpy.ndarray, shape (n, N + 1)
-            The increments ``d_k - d_0`` less their fit at each node [m], where known; zero at
-            node 0 and at the nodes a unit does not know. A non-finite increment does not enter
-            the fit and stays non-finite.
+            The increments ``d_k - d_0`` less their fit at each node [m] for the units with a
+            whole, finite horizon; zero at node 0 and for the other units (NaN for a non-finite
+            horizon).
         """
         d = np.asarray(d_nodes, dtype=float)
         if d.shape[0] != self.n_units:
             raise ValueError(f"the body shapes are for {self.n_units} units, got {d.shape[0]}")
         inc = d - d[:, :1]
-        bad = ~np.isfinite(inc)
-        known = ~bad
-        if n_known is not None:
-            known &= np.arange(d.shape[1])[None, :] < np.asarray(n_known)[:, None]
-        known[:, 0] = ~bad[:, 0]
-        inc0 = np.where(bad, 0.0, inc)
-        local = np.empty_like(inc0)
-        patterns, which = np.unique(known.T, axis=0, return_inverse=True)
-        for j, used in enumerate(patterns):
-            nodes = np.flatnonzero(which.ravel() == j)
-            sub = inc0[:, nodes]
-            local[:, nodes] = np.where(used[:, None], sub - self._fit(used) @ sub, 0.0)
-        local[bad] = np.nan
+        finite = np.all(np.isfinite(inc), axis=1)
+        used = finite if n_known is None else finite & (np.asarray(n_known) >= d.shape[1])
+        local = self._residual(used) @ np.where(used[:, None], inc, 0.0)
+        local[~finite] = np.nan
         return local
 
 
