@@ -38,6 +38,7 @@ from maglev.sim.multibody.control import controller_bank
 from maglev.sim.multibody.loop import run_multibody_loop
 from maglev.studies.run import build_multibody_plant, preview_source
 from maglev.studies.study import STUDIES
+from maglev.vehicle.multibody.layout import body_shapes
 
 SETTLE_S = 0.5
 
@@ -78,7 +79,7 @@ class Masked:
         P = self.inner.horizon(X, d_anchor)
         off = np.setdiff1d(np.arange(P.shape[0]), self.units)
         P[off, :, 0] = np.asarray(d_anchor)[off, None]
-        P[off, :, 1] = 0.0
+        P[off, :, 1:] = 0.0  # no rate, and no local part of a shared body
         return P
 
     def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
@@ -99,7 +100,7 @@ class Scaled:
         P = self.inner.horizon(X, d_anchor)
         d0 = np.asarray(d_anchor)[:, None]
         P[:, :, 0] = d0 + self.gain * (P[:, :, 0] - d0)
-        P[:, :, 1] *= self.gain
+        P[:, :, 1:] *= self.gain  # the rate, and a shared body's local part (increments too)
         return P
 
     def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
@@ -125,10 +126,12 @@ def ride(params, preset: str, preview, workers: int) -> dict:  # noqa: ANN001
             name, _, gain = name.partition("*")
             over = {"controller.preview": "vehicle",
                     "preview.vehicle_span_correction": name == "vehicle+span"}
-            x = plant.vehicle.layout.x_magnet
+            lay = plant.vehicle.layout
+            x = lay.x_magnet
             preview = preview_source(with_overrides(params, over), bank.node_times, profile=None,
                                      flexible=True, n_units=plant.n_units,
-                                     extent=float(x.max() - x.min()))
+                                     extent=float(x.max() - x.min()),
+                                     body_shapes=body_shapes(lay, params.multibody.coupling))
             if gain:
                 preview = Scaled(preview, float(gain))
             if only:
