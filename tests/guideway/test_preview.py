@@ -424,3 +424,22 @@ def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
     local = SharedBody(shapes).local(P0[..., 0], shared.known_nodes)
     np.testing.assert_allclose(P[..., 2:], stage_parameters(local, TAU), rtol=0, atol=1e-15)
     assert np.max(np.abs(P[8:, :, 2])) > 1e-5  # the 3 m wave (0.1 mm) is local: 16 units span 25 m
+
+
+def test_a_rate_store_can_take_off_the_estimates_slowly_wandering_mean():
+    """Each unit's reported rate less its running mean (``rate_mean``): a constant bias of the
+    units' rate estimates (2 mm/s, 0.1 mm over a 50 ms horizon) is gone from the horizon of the
+    unit behind once the mean has settled, and the girder's rate, which has no mean, passes:
+    (1 / (w T))^2 = 0.2 % of its 42 mm/s leaks at 6.7 Hz with T = 0.5 s, 5 um over 50 ms."""
+    x_units = 100.0 - 1.548 * np.arange(8)
+    plain = VehiclePreview(TAU, V, reports="rate", one_source=True)
+    biased = VehiclePreview(TAU, V, reports="rate", one_source=True, rate_mean=500)
+    for k in range(6000):
+        X = x_units + V * DELTA * k
+        P0 = plain.step(X, _sine(X), reported=_sine_rate(X))
+        P = biased.step(X, _sine(X), reported=_sine_rate(X) + 2e-3)
+    truth = _sine(X[7] + V * TAU)
+    np.testing.assert_allclose(P[7, :, 0] - P[7, 0, 0], truth - truth[0], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(P[7, :, 0], P0[7, :, 0], rtol=0, atol=1e-5)
+    with pytest.raises(ValueError, match="rate_mean"):
+        VehiclePreview(TAU, V, reports="rate", rate_mean=-1)

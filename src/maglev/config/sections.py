@@ -248,6 +248,10 @@ class PreviewParams(Section):
         "rate", description="vehicle preview: what each unit reports and the units behind read: "
         "its estimate of the guideway's rate, which their horizons integrate ('rate'), or of the "
         "guideway's position, whose differences become the rates ('position')")
+    vehicle_rate_mean: int = Field(
+        0, ge=0, le=100000, description="vehicle preview of rates: each unit reports its rate "
+        "estimate less that estimate's running mean (two exponential means in a row, each over "
+        "this many samples; 0: none) [samples]")
     vehicle_body: Literal["own", "shared"] = Field(
         "own", description="vehicle preview: each unit's controller model carries its own share "
         "of the car body, which feels every guideway increment ahead the magnet follows ('own', "

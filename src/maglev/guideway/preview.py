@@ -397,6 +397,13 @@ class VehiclePreview:
         estimate of its rate d_gw_dot [m/s], which the horizon integrates from the unit's own
         d_gw (``integrated_horizon``). A filter's rate estimate is not the difference of its position
         estimates (docs/preview.md): with ``rate`` the horizon takes the rates directly.
+    rate_mean : int
+        With ``reports = "rate"``: each unit reports its rate estimate less that estimate's
+        running mean (two exponential means in a row, each over this many samples; 0: none).
+        The true guideway rate has no mean over a second at speed (girders and irregularities
+        repeat within metres), but a filter's estimate can carry a slowly wandering one: the
+        common motion of magnet and guideway that the gap sensor cannot see. Of the girder
+        band, (1 / (w T))^2 leaks into the mean: 0.06 % at 6.7 Hz with T = 1 s.
     body_shapes : numpy.ndarray, shape (n, n_shapes), optional
         The car bodies' rigid-body shapes at the units
         (``maglev.vehicle.multibody.layout.body_shapes``). Given, every horizon also carries each
@@ -432,7 +439,8 @@ class VehiclePreview:
 
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
-                 reports: str = "position", body_shapes: np.ndarray | None = None) -> None:
+                 reports: str = "position", rate_mean: int = 0,
+                 body_shapes: np.ndarray | None = None) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -446,6 +454,10 @@ class VehiclePreview:
         if smoothing < 1:
             raise ValueError(f"smoothing must be >= 1 sample, got {smoothing!r}")
         self.smoothing = int(smoothing)
+        if rate_mean < 0:
+            raise ValueError(f"rate_mean must be >= 0 samples, got {rate_mean!r}")
+        self.rate_mean = int(rate_mean)
+        self._mean: np.ndarray | None = None
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         self._lag = 0.0
         self._own: ProfileStore | None = None
@@ -465,6 +477,7 @@ class VehiclePreview:
         self._own = None
         self._recent = []
         self._lag = 0.0
+        self._mean = None
 
     def _own_profiles(self, n: int) -> ProfileStore:
         """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
@@ -575,6 +588,14 @@ class VehiclePreview:
         horizon: it reads only the units ahead."""
         X = np.asarray(X, dtype=float).ravel()
         d_est = np.asarray(d_est, dtype=float).ravel()
+        if self.rate_mean and self.reports == "rate":  # less each estimate's running mean
+            ok = np.isfinite(d_est)
+            if self._mean is None or self._mean.shape != (2,) + d_est.shape:
+                self._mean = np.zeros((2,) + d_est.shape)
+            m = self._mean  # two exponential means in a row: little of the girder band leaks
+            m[0, ok] += (d_est[ok] - m[0, ok]) / self.rate_mean
+            m[1, ok] += (m[0, ok] - m[1, ok]) / self.rate_mean
+            d_est = d_est - m[1]
         if self.smoothing > 1:  # the mean of the last M reports, at the mean of their positions
             self._recent.append((X.copy(), d_est.copy()))
             if len(self._recent) > self.smoothing:

@@ -208,7 +208,7 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
         return VehiclePreview(node_times, speed, ProfileStore(capacity=extent + reach + 50.0),
                               span=params.guideway.span if correct else None,
                               one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing,
-                              reports=pv.vehicle_reports,
+                              reports=pv.vehicle_reports, rate_mean=pv.vehicle_rate_mean,
                               body_shapes=body_shapes if pv.vehicle_body == "shared" else None)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
