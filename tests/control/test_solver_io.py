@@ -74,9 +74,10 @@ def test_flat_parameters_reach_every_stage(io, c2m):
 def test_models_do_not_use_d_gw_and_d_gw_alone_is_not_resent(c2m, monkeypatch):
     from maglev.control.nmpc.controller import used_parameters
 
-    # the rate, the disturbance force, the two cost targets and the preview's body reference;
-    # the position d_gw is not used
-    assert used_parameters(c2m.spec.model).tolist() == [False, True, True, True, True, True]
+    # the rate, the disturbance force, the two cost targets and the preview's body reference,
+    # local part of a shared body (position and rate) and gap reference; the position d_gw is
+    # not used
+    assert used_parameters(c2m.spec.model).tolist() == [False] + [True] * 8
     c2m.reset()
     calls = []
     original = c2m.io.set_params
