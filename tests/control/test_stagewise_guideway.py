@@ -182,7 +182,10 @@ def test_a_shared_body_lets_the_magnet_follow_a_guideway_rise_it_does_not_feel(p
     body feels (the local part: the rest of the units' guideway stays), the closer the plan
     follows it; a local part of zero is the paper's plan bit for bit. The local part reaches
     the solver stage by stage."""
-    c2m = build_controller("C2M", params, weights="multibody-study")
+    from maglev.config import with_overrides
+
+    c2m = build_controller("C2M", with_overrides(params, {"preview.vehicle_gap_reference":
+                                                           "guideway"}), weights="multibody-study")
     P = _ramp_preview(c2m, rise=1e-3, start=5, stop=15)
     i_ds = c2m.spec.model.x_labels.index("ds")
     gap, plans = {}, {}
@@ -223,11 +226,12 @@ def test_the_local_gap_reference_lets_the_gap_take_up_what_the_body_feels(params
     d_local_k - (d_gw_k - d_gw_0)`` reaches the solver) the magnet is asked to stay where it is
     and the gap to take up the rise: the planned magnet moves far less than with the nominal
     gap as the reference. With the whole rise local (the body feels none of it) the two
-    references are the same."""
+    references are the same, and a preview without a local part keeps the nominal gap."""
     from maglev.config import with_overrides
 
     w = "multibody-study"
-    plain = build_controller("C2M", params, weights=w)
+    plain = build_controller("C2M", with_overrides(params, {"preview.vehicle_gap_reference":
+                                                             "guideway"}), weights=w)
     local = build_controller("C2M", with_overrides(params, {"preview.vehicle_gap_reference":
                                                              "local"}), weights=w)
     assert (plain.gap_reference, local.gap_reference) == ("guideway", "local")
@@ -251,3 +255,7 @@ def test_the_local_gap_reference_lets_the_gap_take_up_what_the_body_feels(params
     np.testing.assert_allclose(np.array(local.io.P)[:, i_ref], 0.0, atol=1e-18)
     np.testing.assert_allclose(local.predicted_trajectory()[1], plain.predicted_trajectory()[1],
                                rtol=0, atol=1e-12)
+    # a preview without a local part (the map's) keeps the nominal gap as the reference
+    local.reset()
+    local.step_state(0.0, local.spec.model.x_nom, np.zeros(2), preview=P)
+    np.testing.assert_array_equal(np.array(local.io.P)[:, i_ref], 0.0)

@@ -249,17 +249,17 @@ class PreviewParams(Section):
         "its estimate of the guideway's rate, which their horizons integrate ('rate'), or of the "
         "guideway's position, whose differences become the rates ('position')")
     vehicle_rate_mean: int = Field(
-        0, ge=0, le=100000, description="vehicle preview of rates: each unit reports its rate "
+        1000, ge=0, le=100000, description="vehicle preview of rates: each unit reports its rate "
         "estimate less that estimate's running mean (two exponential means in a row, each over "
         "this many samples; 0: none) [samples]")
     vehicle_body: Literal["own", "shared"] = Field(
-        "own", description="vehicle preview: each unit's controller model carries its own share "
+        "shared", description="vehicle preview: each unit's controller model carries its own share "
         "of the car body, which feels every guideway increment ahead the magnet follows ('own', "
         "the paper's two-mass model), or the body the units share, which feels only the "
         "rigid-body fit of all units' increments ('shared': the local rest is passed to the "
         "model, ``SharedBody``)")
     vehicle_gap_reference: Literal["guideway", "local"] = Field(
-        "guideway", description="vehicle preview with a shared body: the cost's gap reference "
+        "local", description="vehicle preview with a shared body: the cost's gap reference "
         "ahead, the nominal gap ('guideway': the magnet is asked to follow all of the guideway "
         "ahead) or the nominal gap plus what the bodies feel of it ('local': the magnet is asked "
         "to follow only the local part, the gap takes up the rest)")

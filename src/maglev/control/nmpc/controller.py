@@ -151,6 +151,7 @@ class NmpcController:
         self._i_gap_ref = (self.p_labels.index("ds_ref") if gap_reference == "local"
                            and "ds_ref" in self.p_labels and self._i_local is not None else None)
         self.gap_reference = gap_reference
+        self._local_given = False
         self._P = np.zeros((self.N + 1, m.n_p))
         self._P_sent = np.full((self.N + 1, m.n_p), np.nan)
         self._stagewise = False
@@ -334,7 +335,8 @@ class NmpcController:
         P = self._P
         P[:] = p
         P[:, self._i_gw] = pv[:, :2]
-        if pv.shape[1] == 4:
+        self._local_given = pv.shape[1] == 4
+        if self._local_given:
             P[:, self._i_local] = pv[:, 2:]
         self._shape_references(P)
         return P
@@ -342,11 +344,12 @@ class NmpcController:
     def _shape_references(self, P: np.ndarray) -> None:
         """The references a preview moves, in the stage-wise parameters ``P`` (N + 1, n_p), in
         place: with ``body_reference = "held"`` dz2_ref = d_gw_0 - d_gw_k; with ``gap_reference
-        = "local"`` ds_ref = d_local_k - (d_gw_k - d_gw_0)."""
+        = "local"`` and a preview that carries the local part, ds_ref = d_local_k - (d_gw_k -
+        d_gw_0) (a preview without one, e.g. the map's, keeps the nominal gap)."""
         d = P[:, self._i_gw[0]]
         if self._i_body_ref is not None:
             P[:, self._i_body_ref] = d[0] - d
-        if self._i_gap_ref is not None:
+        if self._i_gap_ref is not None and self._local_given:
             P[:, self._i_gap_ref] = P[:, self._i_local[0]] - (d - d[0])
 
     def _send_parameters(self, p: np.ndarray, P: np.ndarray | None = None) -> None:
