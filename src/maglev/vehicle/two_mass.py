@@ -12,7 +12,7 @@ equilibrium is dz2_nom = s_nom + m2 g / c_k, not zero, which is why the paper's 
 dz2_nom), dI = I - I_nom. Outputs y = [s, dz2, z1ddot, z2ddot, I]. Parameters p
 (``PARAMETER_LABELS``): the guideway [d_gw, d_gw_dot], the estimated disturbance force F_d on the
 magnet (zero in the paper), the cost-target shifts [dI_ref, du_ref] of offset-free control and
-a preview's [dz2_ref, d_local, d_local_dot] (zero in the paper).
+a preview's [dz2_ref, d_local, d_local_dot, ds_ref] (zero in the paper).
 
 With a two-state magnet (``maglev.magnet.eddy``) the electrical part of x is that magnet's
 deviation from its equilibrium (e.g. [dI, dphi]: coil current and gap flux); I in y is always the
