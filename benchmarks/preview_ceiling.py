@@ -21,14 +21,9 @@ import numpy as np
 import xarray as xr
 
 from maglev.analysis.ceiling import frontier
+from maglev.analysis.multibody.metrics import settled_multibody
 from maglev.config import params_from_dict
 from maglev.vehicle.multibody.layout import body_shapes, vehicle_layout
-
-
-def _window(ds: xr.Dataset, settle: float, t1: float | None) -> xr.Dataset:
-    t = ds["time"].values
-    keep = (t >= settle) & (t < (np.inf if t1 is None else t1))
-    return ds.isel(time=np.flatnonzero(keep))
 
 
 def ride_frontier(ds: xr.Dataset) -> dict:
@@ -60,7 +55,9 @@ def main() -> None:
     a = ap.parse_args()
     out = {}
     for k, path in enumerate(a.files):
-        ds = _window(xr.open_dataset(path), a.settle, a.t1)
+        ds = xr.open_dataset(path)
+        ds = settled_multibody(ds.isel(time=np.flatnonzero(ds["time"].values < (a.t1 or np.inf))),
+                               a.settle)
         gap = float(np.sqrt(np.mean(np.asarray(ds["gap_error"].values, float) ** 2)))
         body = float(np.sqrt(np.mean(np.asarray(ds["z2ddot"].values, float) ** 2)))
         fr = ride_frontier(ds)

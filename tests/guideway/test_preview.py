@@ -414,11 +414,11 @@ def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
     shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
     plain = VehiclePreview(TAU, V, one_source=True)
     shared = VehiclePreview(TAU, V, one_source=True, body_shapes=shapes)
-    assert (plain.columns, shared.columns) == (2, 4)
     for k in range(200):
         X = x_units + V * DELTA * k
         P0 = plain.step(X, _sine(X))
         P = shared.step(X, _sine(X))
+    assert (P0.shape, P.shape) == ((16, TAU.size, 2), (16, TAU.size, 4))
     np.testing.assert_array_equal(P[..., :2], P0)
     assert shared.known_nodes[0] == 0 and shared.known_nodes[-1] == TAU.size
     local = SharedBody(shapes).local(P0[..., 0], shared.known_nodes)

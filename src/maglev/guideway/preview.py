@@ -465,12 +465,6 @@ class VehiclePreview:
         self.corrected_nodes = np.zeros(0, dtype=int)
         self.body = None if body_shapes is None else SharedBody(body_shapes)
 
-    @property
-    def columns(self) -> int:
-        """Columns of a unit's horizon: 2 ([d_gw, d_gw_dot]), or 4 with ``body_shapes`` (and the
-        local part [d_local, d_local_dot])."""
-        return 2 if self.body is None else 4
-
     def reset(self) -> None:
         """Forget the reports (before a ride)."""
         self.store.reset()
@@ -554,7 +548,7 @@ class VehiclePreview:
 
         Returns
         -------
-        numpy.ndarray, shape (n, N + 1, columns)
+        numpy.ndarray, shape (n, N + 1, 2), or (n, N + 1, 4) with ``body_shapes``
             ``[d_gw_k, d_gw_dot_k]`` per unit and node [m, m/s] (``stage_parameters``), and with
             ``body_shapes`` ``[d_local_k, d_local_dot_k]`` [m, m/s], the local part
             (``SharedBody.local``) and its interval rates.
