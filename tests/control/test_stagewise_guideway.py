@@ -259,3 +259,38 @@ def test_the_local_gap_reference_lets_the_gap_take_up_what_the_body_feels(params
     local.reset()
     local.step_state(0.0, local.spec.model.x_nom, np.zeros(2), preview=P)
     np.testing.assert_array_equal(np.array(local.io.P)[:, i_ref], 0.0)
+
+
+def test_a_gap_offset_asks_the_gap_to_take_up_the_felt_part_that_has_arrived(params):
+    """A fifth preview column (``VehiclePreview.felt_mean``: the bodies have already felt
+    0.1 mm of guideway that the gap is to take up) is added to the local gap reference at every
+    stage, reaches the solver, and the plan moves the gap toward it; a zero fifth column is the
+    four-column plan bit for bit. The real-time iterations' preparation (where this sample's
+    horizon enters, moved on by one sample) keeps the offset."""
+    w = "multibody-study"
+    c2m = build_controller("C2M", params, weights=w)
+    assert c2m.gap_reference == "local"
+    i_ds = c2m.spec.model.x_labels.index("ds")
+    i_ref = c2m.p_labels.index("ds_ref")
+    P4 = _local_preview(_ramp_preview(c2m, rise=0.0), c2m.node_times, felt=1.0)
+
+    def with_offset(g: float) -> np.ndarray:
+        return np.concatenate([P4, np.full((P4.shape[0], 1), g)], axis=1)
+
+    plans = {}
+    for g in (None, 0.0, 1e-4):
+        c2m.reset()
+        c2m.step_state(0.0, c2m.spec.model.x_nom, np.zeros(2),
+                       preview=P4 if g is None else with_offset(g))
+        plans[g] = c2m.predicted_trajectory()[1]
+        np.testing.assert_allclose(np.array(c2m.io.P)[:, i_ref], g or 0.0, rtol=0, atol=1e-18)
+    np.testing.assert_array_equal(plans[0.0], plans[None])
+    late = plans[1e-4][c2m.N // 2:, i_ds]  # planned gap over the horizon's second half [m]
+    # toward the offset, not past it: from rest in 50 ms about 8 % (the current the offset gap
+    # needs is weighted too, and so is the magnet acceleration that moves it)
+    assert 0.05e-4 < late.mean() < 1e-4 and np.all(np.diff(late[:10]) > 0), late.mean()
+    rti = build_controller("C2M-RTI", params, weights=w)
+    rti.reset()
+    rti.step_state(0.0, rti.spec.model.x_nom, np.zeros(2), preview=with_offset(1e-4))
+    rti.prepare()
+    np.testing.assert_allclose(np.array(rti.io.P)[:, i_ref], 1e-4, rtol=0, atol=1e-18)

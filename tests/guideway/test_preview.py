@@ -426,6 +426,68 @@ def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
     assert np.max(np.abs(P[8:, :, 2])) > 1e-5  # the 3 m wave (0.1 mm) is local: 16 units span 25 m
 
 
+def test_the_bodies_feel_the_fit_of_the_guideway_under_every_unit_now():
+    """A rigid-body position of the bodies (heave and pitch) is felt whole; a bump under one unit
+    is felt only by its leverage in the fit, and a position the shapes cannot take (orthogonal
+    to them) not at all. A unit without an estimate leaves the fit and gets NaN."""
+    x_units = 12.0 - 1.5 * np.arange(16)
+    B = _hat_shapes(x_units, np.array([12.5, -12.5]))
+    body = SharedBody(B)
+    rigid = 1e-3 + 2e-5 * x_units
+    np.testing.assert_allclose(body.felt(rigid), rigid, rtol=1e-12, atol=0)
+    bump = np.zeros(16)
+    bump[5] = 1e-4
+    leverage = (B @ np.linalg.pinv(B))[5, 5]
+    np.testing.assert_allclose(body.felt(bump)[5], leverage * 1e-4, rtol=1e-12)
+    unseen = bump - B @ np.linalg.pinv(B) @ bump
+    np.testing.assert_allclose(body.felt(unseen), 0.0, rtol=0, atol=1e-18)
+    rigid[3] = np.nan
+    out = body.felt(rigid)
+    assert np.isnan(out[3])
+    np.testing.assert_allclose(np.delete(out, 3), np.delete(rigid, 3), rtol=1e-12, atol=0)
+    with pytest.raises(ValueError, match="16 units"):
+        body.felt(rigid[:8])
+
+
+def test_the_felt_part_that_has_arrived_becomes_a_gap_offset_that_fades():
+    """``felt_mean``: the vehicle heaves onto a guideway 0.1 mm lower (a step every body feels):
+    right after it every horizon carries a gap offset of about minus the step in its fifth
+    column, the same at every node, which fades as the running means follow (a high-pass: after
+    20 time constants nothing is left). A girder-passing heave (6.7 Hz, 0.1 mm) passes the
+    high-pass nearly whole (two means of 100 samples: 1 - 1 / (1 + j w T)^2 = 1.03 there); a
+    guideway the bodies cannot follow gives no offset."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    with pytest.raises(ValueError, match="body_shapes"):
+        VehiclePreview(TAU, V, felt_mean=100)
+    pv = VehiclePreview(TAU, V, one_source=True, body_shapes=shapes, felt_mean=100)
+    offsets = []
+    for k in range(4000):
+        X = x_units + V * DELTA * k
+        heave = np.full(16, 1e-4 if k >= 1000 else 0.0)
+        P = pv.horizon(X, heave)
+        offsets.append(P[:, :, 4].copy())
+        pv.report(X, heave, guideway=heave)
+    g = np.array(offsets)  # (samples, units, nodes)
+    assert P.shape == (16, TAU.size, 5)
+    np.testing.assert_array_equal(g, g[:, :, :1].repeat(TAU.size, axis=2))
+    np.testing.assert_array_equal(g[:1001], 0.0)  # held level: nothing felt has arrived
+    np.testing.assert_allclose(g[1001], -1e-4 * (1 - 1 / 100 ** 2), rtol=1e-9)  # the means: 1 %, 0.01 %
+    assert np.abs(g[-1]).max() < 1e-7
+    w = 2 * np.pi * V / 24.768
+    pv.reset()
+    unseen_shape = np.linalg.svd(shapes)[0][:, -1]  # orthogonal to every shape
+    for k in range(2000):
+        X = x_units + V * DELTA * k
+        heave = np.full(16, 1e-4 * np.sin(w * k * DELTA))
+        unseen = 1e-4 * np.sin(w * k * DELTA) * unseen_shape
+        P = pv.horizon(X, heave + unseen)
+        offsets[k] = P[:, 0, 4].copy()
+        pv.report(X, heave, guideway=heave + unseen)
+    amp = np.abs(np.array(offsets[1000:2000])).max(axis=0)
+    np.testing.assert_allclose(amp, 1e-4 * abs(1 - 1 / (1 + 1j * w * 0.1) ** 2), rtol=0.02)
+
+
 def test_a_rate_store_can_take_off_the_estimates_slowly_wandering_mean():
     """Each unit's reported rate less its running mean (``rate_mean``): a constant bias of the
     units' rate estimates (2 mm/s, 0.1 mm over a 50 ms horizon) is gone from the horizon of the

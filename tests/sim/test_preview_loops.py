@@ -116,10 +116,11 @@ def test_multibody_loop_hands_each_unit_what_the_units_ahead_passed():
 
 
 def test_worker_messages_keep_measurements_parameters_and_preview():
-    # a plain preview has two columns per node, a shared body's four (its local part)
+    # a plain preview has two columns per node, a shared body's four (its local part), five with
+    # the gap offset of the felt part that has arrived
     rng = np.random.default_rng(0)
     meas, p = rng.normal(size=(3, 5)), rng.normal(size=(3, 2))
-    for preview in (None, rng.normal(size=(3, 51, 2)), rng.normal(size=(3, 51, 4))):
+    for preview in (None, *(rng.normal(size=(3, 51, c)) for c in (2, 4, 5))):
         t, m2, p2, P2 = _unpack(np.frombuffer(_pack(0.25, meas, p, preview), dtype=float), 3)
         assert t == 0.25
         np.testing.assert_array_equal(m2, meas)
@@ -165,9 +166,11 @@ def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
 
 
 @pytest.mark.acados
-@pytest.mark.parametrize("body", ["own", "shared"])
-def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache, body):
-    params = with_overrides(PARAMS, {"scenario.duration": 0.1, "preview.vehicle_body": body})
+@pytest.mark.parametrize(("body", "felt_mean"), [("own", 0), ("shared", 0), ("shared", 80)])
+def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache, body,
+                                                                  felt_mean):
+    params = with_overrides(PARAMS, {"scenario.duration": 0.1, "preview.vehicle_body": body,
+                                     "preview.vehicle_felt_mean": felt_mean})
     r = run("multibody", "C2M-RTI", params, out_dir=tmp_path, preview="vehicle", n_workers=0)
     assert r.complete and r.path.name == "multibody_C2M-RTI+vehicle.nc"
     gap = r.dataset["gap"].values
@@ -193,11 +196,12 @@ def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cac
                            n_workers=0)
 
     class Spy(VehiclePreview):
-        told = []
+        told, guideway = [], []
 
-        def report(self, X, d_est):
+        def report(self, X, d_est, guideway=None):
             self.told.append(np.array(d_est, dtype=float))
-            super().report(X, d_est)
+            self.guideway.append(np.array(guideway, dtype=float))
+            super().report(X, d_est, guideway)
 
     spy = Spy(bank.node_times, PARAMS.scenario.speed, reports=reports)
     rec, outcome, _ = run_multibody_loop(plant, bank, 0.02, preview=spy)
@@ -209,4 +213,7 @@ def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cac
         true, margin = np.gradient(true, PARAMS.controller.delta, axis=0), 1e-3
     assert np.all(np.isfinite(est))
     np.testing.assert_allclose(told, est, rtol=1e-6, atol=1e-12)  # the estimates are float32
+    # the guideway each controller used (for the gap offsets of the felt part): the estimate
+    np.testing.assert_allclose(np.array(spy.guideway), rec.unit["est_d_gw"][:rec.n], rtol=1e-6,
+                               atol=1e-12)
     assert np.abs(told - true).max() > margin

@@ -172,6 +172,28 @@ class SharedBody:
         local[~finite] = np.nan
         return local
 
+    def felt(self, d_now: np.ndarray) -> np.ndarray:
+        """What the bodies feel of the guideway now: its fit by the shapes at every unit.
+
+        Parameters
+        ----------
+        d_now : numpy.ndarray, shape (n,)
+            Every unit's guideway at its magnet now [m] (its estimate).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            The least-squares fit of ``d_now`` by the shapes over the units with a finite value,
+            at every unit [m]: where the bodies would be if every magnet followed its guideway
+            (NaN for a unit without a finite value).
+        """
+        d = np.asarray(d_now, dtype=float).ravel()
+        if d.shape[0] != self.n_units:
+            raise ValueError(f"the body shapes are for {self.n_units} units, got {d.shape[0]}")
+        finite = np.isfinite(d)
+        fit = np.where(finite, d, 0.0) - self._residual(finite) @ np.where(finite, d, 0.0)
+        return np.where(finite, fit, np.nan)
+
 
 def anchored_horizon(d_est: np.ndarray, stored: np.ndarray, known: np.ndarray) -> np.ndarray:
     """The guideway at the nodes: the unit's estimate plus the stored increments ahead.
@@ -410,6 +432,15 @@ class VehiclePreview:
         unit's local part of the guideway ahead (``SharedBody``: what the bodies do not feel
         when every magnet follows its guideway), for controllers whose body rides on the whole
         vehicle's suspension (``[preview] vehicle_body = "shared"``).
+    felt_mean : int
+        With ``body_shapes``: the gap also takes up the part of the guideway the bodies feel
+        that has already arrived. ``report`` takes every unit's guideway estimate, fits it by the
+        shapes (``SharedBody.felt``) and keeps that fit less its running mean (two exponential
+        means in a row, each over this many samples: a high-pass of about 1000 / (2 pi
+        felt_mean) Hz at 1 ms); every horizon then carries minus it at all nodes as a fifth
+        column, the unit's gap offset [m] (0: none, four columns). Without it the local gap
+        reference starts at the nominal gap each sample, and the feedback makes the magnets
+        follow again what the bodies feel.
 
     Attributes
     ----------
@@ -440,7 +471,7 @@ class VehiclePreview:
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
                  reports: str = "position", rate_mean: int = 0,
-                 body_shapes: np.ndarray | None = None) -> None:
+                 body_shapes: np.ndarray | None = None, felt_mean: int = 0) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -464,6 +495,13 @@ class VehiclePreview:
         self.known_nodes = np.zeros(0, dtype=int)
         self.corrected_nodes = np.zeros(0, dtype=int)
         self.body = None if body_shapes is None else SharedBody(body_shapes)
+        if felt_mean < 0:
+            raise ValueError(f"felt_mean must be >= 0 samples, got {felt_mean!r}")
+        if felt_mean and self.body is None:
+            raise ValueError("felt_mean needs the car bodies' shapes (body_shapes)")
+        self.felt_mean = int(felt_mean)
+        self._felt_means: np.ndarray | None = None
+        self._gap_offset: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the reports (before a ride)."""
@@ -472,6 +510,8 @@ class VehiclePreview:
         self._recent = []
         self._lag = 0.0
         self._mean = None
+        self._felt_means = None
+        self._gap_offset = None
 
     def _own_profiles(self, n: int) -> ProfileStore:
         """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
@@ -548,10 +588,13 @@ class VehiclePreview:
 
         Returns
         -------
-        numpy.ndarray, shape (n, N + 1, 2), or (n, N + 1, 4) with ``body_shapes``
+        numpy.ndarray, shape (n, N + 1, 2), (n, N + 1, 4) with ``body_shapes``, (n, N + 1, 5)
+        with ``felt_mean`` as well
             ``[d_gw_k, d_gw_dot_k]`` per unit and node [m, m/s] (``stage_parameters``), and with
             ``body_shapes`` ``[d_local_k, d_local_dot_k]`` [m, m/s], the local part
-            (``SharedBody.local``) and its interval rates.
+            (``SharedBody.local``) and its interval rates; with ``felt_mean`` the gap offset
+            [m]: minus the arrived felt part less its running mean, the same at every node (zero
+            before the first ``report`` with the guideway).
         """
         X = np.asarray(X, dtype=float).ravel()
         d_anchor = np.asarray(d_anchor, dtype=float).ravel()
@@ -571,15 +614,36 @@ class VehiclePreview:
         if self.body is None:
             return P
         local = self.body.local(d_nodes, self.known_nodes)
-        return np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
+        P = np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
+        if not self.felt_mean:
+            return P
+        g = np.zeros(X.size) if self._gap_offset is None else self._gap_offset
+        return np.concatenate([P, np.broadcast_to(g[:, None, None], P.shape[:2] + (1,))], axis=-1)
 
-    def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
+    def _felt_arrived(self, guideway: np.ndarray) -> None:
+        """The gap offsets (``felt_mean``) from every unit's guideway estimate now (n,) [m]: minus
+        its fit by the shapes less two running means of that fit; a unit without a finite
+        estimate keeps its means and gets no offset."""
+        f = self.body.felt(guideway)
+        ok = np.isfinite(f)
+        if self._felt_means is None or self._felt_means.shape != (2,) + f.shape:
+            self._felt_means = np.where(ok, f, 0.0)[None, :].repeat(2, axis=0)
+        m = self._felt_means
+        m[0, ok] += (f[ok] - m[0, ok]) / self.felt_mean
+        m[1, ok] += (m[0, ok] - m[1, ok]) / self.felt_mean
+        self._gap_offset = np.where(ok, m[1] - f, 0.0)
+
+    def report(self, X: np.ndarray, d_est: np.ndarray, guideway: np.ndarray | None = None
+               ) -> None:
         """Every unit reports its guideway estimate ``d_est`` at its track position ``X`` [m]
         (both shape (n,)): with ``reports = "position"`` the guideway its controller used this
         sample [m], with ``"rate"`` its estimate of the guideway's rate [m/s] (the truth under
         perfect measurement, its estimator's otherwise). Call it after ``horizon`` of the same
         sample, so that a unit's own reports, with its own estimation error, never enter its own
-        horizon: it reads only the units ahead."""
+        horizon: it reads only the units ahead. ``guideway`` (n,): the guideway each unit's
+        controller used [m], for the gap offsets of ``felt_mean`` (ignored without it)."""
+        if self.felt_mean and guideway is not None:
+            self._felt_arrived(np.asarray(guideway, dtype=float).ravel())
         X = np.asarray(X, dtype=float).ravel()
         d_est = np.asarray(d_est, dtype=float).ravel()
         if self.rate_mean and self.reports == "rate":  # less each estimate's running mean
@@ -717,7 +781,8 @@ class MapPreview:
         self.known_nodes = np.full(X.size, self.node_times.size, dtype=int)
         return stage_parameters(anchored_horizon(d_anchor, stored, known), self.node_times)
 
-    def report(self, X: np.ndarray, d_est: np.ndarray) -> None:
+    def report(self, X: np.ndarray, d_est: np.ndarray, guideway: np.ndarray | None = None
+               ) -> None:
         """Nothing to learn: the map is fixed."""
 
     def step(self, X: np.ndarray, d_est: np.ndarray) -> np.ndarray:

@@ -209,7 +209,9 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
                               span=params.guideway.span if correct else None,
                               one_source=pv.vehicle_one_source, smoothing=pv.vehicle_smoothing,
                               reports=pv.vehicle_reports, rate_mean=pv.vehicle_rate_mean,
-                              body_shapes=body_shapes if pv.vehicle_body == "shared" else None)
+                              body_shapes=body_shapes if pv.vehicle_body == "shared" else None,
+                              felt_mean=pv.vehicle_felt_mean if pv.vehicle_body == "shared"
+                              and pv.vehicle_gap_reference == "local" else 0)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 

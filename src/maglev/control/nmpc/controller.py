@@ -14,7 +14,7 @@ Per sample ``step(t, x_meas, p)``:
 
 Stage-wise guideway (``preview``, shape (N + 1, 2): [d_gw_k, d_gw_dot_k], see
 ``guideway.preview``, or (N + 1, 4) with the local part [d_local_k, d_local_dot_k] of a shared
-car body): the entries of those labels in stage k's parameters take row k, the others stay
+car body, or (N + 1, 5) with a gap offset as well): the entries of those labels in stage k's parameters take row k, the others stay
 those of ``p``, except the body reference ``dz2_ref``
 (``maglev.vehicle.control_model.PREVIEW_PARAMETERS``): with ``body_reference = "held"`` it is
 d_gw_0 - d_gw_k, so the cost holds the body where it is relative to the guideway at the horizon's
@@ -82,7 +82,9 @@ class NmpcController:
         With a preview that carries a shared body's local part, the cost's gap reference: the
         nominal gap (``guideway``: the magnet asked to follow all of the guideway ahead) or the
         nominal gap plus what the body feels of the increments ahead (``local``: ds_ref =
-        d_local_k - (d_gw_k - d_gw_0), the magnet asked to follow only the local part).
+        d_local_k - (d_gw_k - d_gw_0), the magnet asked to follow only the local part), plus
+        the preview's gap offset where it has a fifth column (``VehiclePreview.felt_mean``: the
+        felt part that has already arrived, taken up by the gap).
 
     Attributes
     ----------
@@ -152,6 +154,7 @@ class NmpcController:
                            and "ds_ref" in self.p_labels and self._i_local is not None else None)
         self.gap_reference = gap_reference
         self._local_given = False
+        self._gap_offset = np.zeros(self.N + 1)
         self._P = np.zeros((self.N + 1, m.n_p))
         self._P_sent = np.full((self.N + 1, m.n_p), np.nan)
         self._stagewise = False
@@ -173,6 +176,7 @@ class NmpcController:
         self._p_last[:] = np.nan
         self._P_sent[:] = np.nan
         self._stagewise = False
+        self._gap_offset[:] = 0.0
         self.log.clear()
         self._hist = {k: [] for k in _STAT_KEYS}
         self.last_stats = {"status": 0, "sqp_iter": 0, "time_tot": 0.0, "time_qp": 0.0,
@@ -237,12 +241,13 @@ class NmpcController:
             with an estimator, the mechanical states and the coil current.
         p : numpy.ndarray, shape (2,)
             [d_gw, d_gw_dot] [m, m/s], held constant over the horizon.
-        preview : numpy.ndarray, shape (N + 1, 2) or (N + 1, 4), optional
+        preview : numpy.ndarray, shape (N + 1, 2), (N + 1, 4) or (N + 1, 5), optional
             The guideway per shooting node [d_gw_k, d_gw_dot_k] [m, m/s] (the mean rate over
             interval k; ``stage_parameters`` of ``guideway.preview``) in place of ``p`` held
             over the horizon; four columns add the local part of the guideway ahead
             [d_local_k, d_local_dot_k] [m, m/s] (``guideway.preview.SharedBody``: what the
-            car body does not feel), zero with two.
+            car body does not feel), zero with two; a fifth the gap offset [m] added to the
+            local gap reference (``gap_reference = "local"``; ignored otherwise).
         """
         t0 = time.perf_counter()
         p = self._sanitise_params(t, p)
@@ -320,12 +325,12 @@ class NmpcController:
     def _stages(self, t: float, p: np.ndarray, preview: np.ndarray | None) -> np.ndarray | None:
         """Stage-wise parameters (N + 1, n_p): ``p`` in every row, the guideway entries from
         ``preview`` (N + 1, 2), its local part [d_local, d_local_dot] from columns 2-3 when it
-        has four, and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None without a
+        has four or five (the fifth a gap offset, kept for ``_shape_references``), and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None without a
         preview or for a non-finite one (logged as ``nan_parameter``)."""
         if preview is None:
             return None
         pv = np.asarray(preview, dtype=float)
-        cols = (2, 4) if self._i_local is not None else (2,)
+        cols = (2, 4, 5) if self._i_local is not None else (2,)
         if pv.ndim != 2 or pv.shape[0] != self.N + 1 or pv.shape[1] not in cols:
             raise ValueError(f"{self.name}: preview needs shape ({self.N + 1}, "
                              f"{' or '.join(map(str, cols))}), got {pv.shape}")
@@ -335,9 +340,10 @@ class NmpcController:
         P = self._P
         P[:] = p
         P[:, self._i_gw] = pv[:, :2]
-        self._local_given = pv.shape[1] == 4
+        self._local_given = pv.shape[1] >= 4
         if self._local_given:
-            P[:, self._i_local] = pv[:, 2:]
+            P[:, self._i_local] = pv[:, 2:4]
+        self._gap_offset[:] = pv[:, 4] if pv.shape[1] == 5 else 0.0
         self._shape_references(P)
         return P
 
@@ -345,12 +351,13 @@ class NmpcController:
         """The references a preview moves, in the stage-wise parameters ``P`` (N + 1, n_p), in
         place: with ``body_reference = "held"`` dz2_ref = d_gw_0 - d_gw_k; with ``gap_reference
         = "local"`` and a preview that carries the local part, ds_ref = d_local_k - (d_gw_k -
-        d_gw_0) (a preview without one, e.g. the map's, keeps the nominal gap)."""
+        d_gw_0) plus the preview's gap offset (a preview without a local part, e.g. the map's,
+        keeps the nominal gap)."""
         d = P[:, self._i_gw[0]]
         if self._i_body_ref is not None:
             P[:, self._i_body_ref] = d[0] - d
         if self._i_gap_ref is not None and self._local_given:
-            P[:, self._i_gap_ref] = P[:, self._i_local[0]] - (d - d[0])
+            P[:, self._i_gap_ref] = P[:, self._i_local[0]] - (d - d[0]) + self._gap_offset
 
     def _send_parameters(self, p: np.ndarray, P: np.ndarray | None = None) -> None:
         """Send ``p`` to every stage, or the stage-wise ``P``, where it differs from what the

@@ -164,7 +164,9 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         (``VehiclePreview``): given the magnets' track positions ``X`` [m] and the d_gw of p, the
         stage-wise guideway of every unit; after the bank's step, the guideway each unit's
         controller used (``STAT_LABELS`` ``guideway``: the estimator's where one runs), or, for a
-        preview with ``reports = "rate"``, each unit's guideway rate (``_reported``). None: p
+        preview with ``reports = "rate"``, each unit's guideway rate (``_reported``), and as
+        ``guideway`` the guideway each controller used (for the gap offsets of
+        ``VehiclePreview.felt_mean``). None: p
         held over the horizon. Its time counts as "other".
     sensors : Sensors, optional
         The units' sensors; default from ``plant.params.sensors`` seeded with
@@ -208,7 +210,8 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
             U, stats = bank.step(t, meas, p) if P is None else bank.step(t, meas, p, P)
             t2 = time.perf_counter()
             if preview is not None:
-                preview.report(X_track, _reported(preview, stats, i_st, m, perfect))
+                preview.report(X_track, _reported(preview, stats, i_st, m, perfect),
+                               guideway=stats[:, i_st["guideway"]])
             rec.append(gap=m["s"], gap_error=m["s"] - s_nom, z1ddot=m["z1ddot"], dz2=signals["dz2"],
                        current=m["I"], voltage=U, d_gw=m["d_gw"],
                        solve_time=stats[:, i_st["time_tot"]], wall_time=stats[:, i_st["wall"]],
