@@ -14,8 +14,8 @@ Per sample ``step(t, x_meas, p)``:
 
 Stage-wise guideway (``preview``, shape (N + 1, 2): [d_gw_k, d_gw_dot_k], see
 ``guideway.preview``, or (N + 1, 4) with the local part [d_local_k, d_local_dot_k] of a shared
-car body, or (N + 1, 5) with a gap offset as well): the entries of those labels in stage k's parameters take row k, the others stay
-those of ``p``, except the body reference ``dz2_ref``
+car body, or (N + 1, 5) with a gap offset as well): the entries of those labels in stage k's
+parameters take row k, the others stay those of ``p``, except the body reference ``dz2_ref``
 (``maglev.vehicle.control_model.PREVIEW_PARAMETERS``): with ``body_reference = "held"`` it is
 d_gw_0 - d_gw_k, so the cost holds the body where it is relative to the guideway at the horizon's
 start instead of asking it to follow the guideway ahead. Only what changed is sent: nothing when
@@ -325,8 +325,9 @@ class NmpcController:
     def _stages(self, t: float, p: np.ndarray, preview: np.ndarray | None) -> np.ndarray | None:
         """Stage-wise parameters (N + 1, n_p): ``p`` in every row, the guideway entries from
         ``preview`` (N + 1, 2), its local part [d_local, d_local_dot] from columns 2-3 when it
-        has four or five (the fifth a gap offset, kept for ``_shape_references``), and, with the body reference held, dz2_ref = d_gw_0 - d_gw_k; None without a
-        preview or for a non-finite one (logged as ``nan_parameter``)."""
+        has four or five (the fifth a gap offset, kept for ``_shape_references``), and the
+        references it moves (``_shape_references``); None without a preview or for a
+        non-finite one (logged as ``nan_parameter``)."""
         if preview is None:
             return None
         pv = np.asarray(preview, dtype=float)
