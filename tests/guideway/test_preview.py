@@ -488,6 +488,27 @@ def test_the_felt_part_that_has_arrived_becomes_a_gap_offset_that_fades():
     np.testing.assert_allclose(amp, 1e-4 * abs(1 - 1 / (1 + 1j * w * 0.1) ** 2), rtol=0.02)
 
 
+def test_a_preview_that_does_not_learn_keeps_the_papers_horizon_and_only_the_gap_offsets():
+    """``learn = False``: the units ahead report into nothing, so every horizon holds the
+    guideway constant and has no local part, while the gap offsets of the felt part act as
+    with a learning preview (the units coordinated without a preview)."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    kw = dict(one_source=True, body_shapes=shapes, felt_mean=40)
+    learning, blind = VehiclePreview(TAU, V, **kw), VehiclePreview(TAU, V, learn=False, **kw)
+    for k in range(300):
+        X = x_units + V * DELTA * k
+        d = _sine(X) + 1e-4 * np.sin(2 * np.pi * 6.7 * k * DELTA)  # a wave and a heave
+        P, Q = learning.horizon(X, d), blind.horizon(X, d)
+        for pv in (learning, blind):
+            pv.report(X, d, guideway=d)
+    assert blind.known_nodes.max() == 0 and learning.known_nodes.max() == TAU.size
+    np.testing.assert_array_equal(Q[..., 0], np.repeat(Q[:, :1, 0], TAU.size, axis=1))
+    np.testing.assert_array_equal(Q[..., 1:4], 0.0)
+    assert np.abs(Q[..., 4]).max() > 1e-5
+    np.testing.assert_array_equal(Q[..., 4], P[..., 4])
+
+
 def test_a_rate_store_can_take_off_the_estimates_slowly_wandering_mean():
     """Each unit's reported rate less its running mean (``rate_mean``): a constant bias of the
     units' rate estimates (2 mm/s, 0.1 mm over a 50 ms horizon) is gone from the horizon of the

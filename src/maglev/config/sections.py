@@ -269,6 +269,11 @@ class PreviewParams(Section):
         "arrived (the fit of all units' guideway estimates by the body shapes) less its running "
         "mean (two exponential means in a row, each over this many samples; 0: none, the gap "
         "reference starts at the nominal gap every sample) [samples]")
+    vehicle_learn: bool = Field(
+        True, description="vehicle preview: the units read what the units ahead reported "
+        "(true) or nothing (false: every horizon holds the guideway constant, the paper's "
+        "assumption, and only the gap offsets of vehicle_felt_mean act: the units coordinated "
+        "without a preview)")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "

@@ -441,6 +441,10 @@ class VehiclePreview:
         column, the unit's gap offset [m] (0: none, four columns). Without it the local gap
         reference starts at the nominal gap each sample, and the feedback makes the magnets
         follow again what the bodies feel.
+    learn : bool
+        The units read what the units ahead reported (default). False: nothing is stored, every
+        horizon holds the guideway constant (the paper's assumption) and has no local part; with
+        ``felt_mean`` only the gap offsets act, a coordination of the units without a preview.
 
     Attributes
     ----------
@@ -471,7 +475,8 @@ class VehiclePreview:
     def __init__(self, node_times: np.ndarray, speed: float, store: ProfileStore | None = None,
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
                  reports: str = "position", rate_mean: int = 0,
-                 body_shapes: np.ndarray | None = None, felt_mean: int = 0) -> None:
+                 body_shapes: np.ndarray | None = None, felt_mean: int = 0,
+                 learn: bool = True) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -500,6 +505,7 @@ class VehiclePreview:
         if felt_mean and self.body is None:
             raise ValueError("felt_mean needs the car bodies' shapes (body_shapes)")
         self.felt_mean = int(felt_mean)
+        self.learn = bool(learn)
         self._felt_means: np.ndarray | None = None
         self._gap_offset: np.ndarray | None = None
 
@@ -644,6 +650,8 @@ class VehiclePreview:
         controller used [m], for the gap offsets of ``felt_mean`` (ignored without it)."""
         if self.felt_mean and guideway is not None:
             self._felt_arrived(np.asarray(guideway, dtype=float).ravel())
+        if not self.learn:
+            return
         X = np.asarray(X, dtype=float).ravel()
         d_est = np.asarray(d_est, dtype=float).ravel()
         if self.rate_mean and self.reports == "rate":  # less each estimate's running mean

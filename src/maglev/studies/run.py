@@ -211,7 +211,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
                               reports=pv.vehicle_reports, rate_mean=pv.vehicle_rate_mean,
                               body_shapes=body_shapes if pv.vehicle_body == "shared" else None,
                               felt_mean=pv.vehicle_felt_mean if pv.vehicle_body == "shared"
-                              and pv.vehicle_gap_reference == "local" else 0)
+                              and pv.vehicle_gap_reference == "local" else 0,
+                              learn=pv.vehicle_learn)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
