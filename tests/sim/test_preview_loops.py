@@ -166,7 +166,7 @@ def test_under_perfect_measurement_a_rate_store_is_told_the_true_rates():
 
 
 @pytest.mark.acados
-@pytest.mark.parametrize(("body", "felt_mean"), [("own", 0), ("shared", 0), ("shared", 80)])
+@pytest.mark.parametrize(("body", "felt_mean"), [("own", 0), ("shared", 0), ("shared", 40)])
 def test_a_multibody_ride_with_the_vehicle_preview_stays_levitated(tmp_path, private_cache, body,
                                                                   felt_mean):
     params = with_overrides(PARAMS, {"scenario.duration": 0.1, "preview.vehicle_body": body,

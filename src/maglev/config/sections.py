@@ -264,7 +264,7 @@ class PreviewParams(Section):
         "ahead) or the nominal gap plus what the bodies feel of it ('local': the magnet is asked "
         "to follow only the local part, the gap takes up the rest)")
     vehicle_felt_mean: int = Field(
-        0, ge=0, le=100000, description="vehicle preview with a shared body and the local gap "
+        40, ge=0, le=100000, description="vehicle preview with a shared body and the local gap "
         "reference: the gap also takes up what the bodies feel of the guideway that has already "
         "arrived (the fit of all units' guideway estimates by the body shapes) less its running "
         "mean (two exponential means in a row, each over this many samples; 0: none, the gap "
