@@ -61,7 +61,8 @@ class Replay:
         ahead = self.d[idx].T  # (n_units, N + 1)
         return stage_parameters(np.asarray(d_anchor)[:, None] + ahead - ahead[:, :1], self.tau)
 
-    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
+    def report(self, X: np.ndarray, d_used: np.ndarray, guideway: np.ndarray | None = None
+               ) -> None:
         """The replay learns nothing."""
 
 
@@ -79,11 +80,12 @@ class Masked:
         P = self.inner.horizon(X, d_anchor)
         off = np.setdiff1d(np.arange(P.shape[0]), self.units)
         P[off, :, 0] = np.asarray(d_anchor)[off, None]
-        P[off, :, 1:] = 0.0  # no rate, and no local part of a shared body
+        P[off, :, 1:4] = 0.0  # no rate and no local part of a shared body (the gap offset stays)
         return P
 
-    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
-        self.inner.report(X, d_used)
+    def report(self, X: np.ndarray, d_used: np.ndarray, guideway: np.ndarray | None = None
+               ) -> None:
+        self.inner.report(X, d_used, guideway)
 
 
 class Scaled:
@@ -100,11 +102,12 @@ class Scaled:
         P = self.inner.horizon(X, d_anchor)
         d0 = np.asarray(d_anchor)[:, None]
         P[:, :, 0] = d0 + self.gain * (P[:, :, 0] - d0)
-        P[:, :, 1:] *= self.gain  # the rate, and a shared body's local part (increments too)
+        P[:, :, 1:4] *= self.gain  # the rate and a shared body's local part (increments too)
         return P
 
-    def report(self, X: np.ndarray, d_used: np.ndarray) -> None:
-        self.inner.report(X, d_used)
+    def report(self, X: np.ndarray, d_used: np.ndarray, guideway: np.ndarray | None = None
+               ) -> None:
+        self.inner.report(X, d_used, guideway)
 
 
 SECTION_UNITS = {"front": np.arange(0, 16), "middle": np.arange(16, 32),
