@@ -436,9 +436,10 @@ class VehiclePreview:
         With ``body_shapes``: the gap also takes up the part of the guideway the bodies feel
         that has already arrived. ``report`` takes every unit's guideway estimate, fits it by the
         shapes (``SharedBody.felt``) and keeps that fit less its running mean (two exponential
-        means in a row, each over this many samples: a high-pass of about 1000 / (2 pi
-        felt_mean) Hz at 1 ms); every horizon then carries minus it at all nodes as a fifth
-        column, the unit's gap offset [m] (0: none, four columns). Without it the local gap
+        means in a row, each over this many samples: the high-pass 1 - 1 / (1 + j w T)^2 with T
+        this many samples, at 1 ms and 40 samples 0.48 at 1 Hz and 1.15 at 6.7 Hz, the
+        girder-passing frequency at 600 km/h); every horizon then carries minus it at all nodes
+        as a fifth column, the unit's gap offset [m] (0: none, four columns). Without it the local gap
         reference starts at the nominal gap each sample, and the feedback makes the magnets
         follow again what the bodies feel.
     learn : bool
