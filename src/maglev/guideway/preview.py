@@ -439,9 +439,9 @@ class VehiclePreview:
         means in a row, each over this many samples: the high-pass 1 - 1 / (1 + j w T)^2 with T
         this many samples, at 1 ms and 40 samples 0.48 at 1 Hz and 1.15 at 6.7 Hz, the
         girder-passing frequency at 600 km/h); every horizon then carries minus it at all nodes
-        as a fifth column, the unit's gap offset [m] (0: none, four columns). Without it the local gap
-        reference starts at the nominal gap each sample, and the feedback makes the magnets
-        follow again what the bodies feel.
+        as a fifth column, the unit's gap offset [m] (0: none, four columns). Without it the
+        local gap reference starts at the nominal gap each sample, and the feedback makes the
+        magnets follow again what the bodies feel.
     learn : bool
         The units read what the units ahead reported (default). False: nothing is stored, every
         horizon holds the guideway constant (the paper's assumption) and has no local part; with
