@@ -408,8 +408,9 @@ def test_only_units_with_a_whole_horizon_enter_the_fit_and_get_a_local_part():
 
 
 def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
-    """The first two columns are the plain horizon; the other two the local part of its
-    increments (``SharedBody.local`` over the known nodes) as stage parameters."""
+    """The first two columns are the plain horizon for the units that know all of it, the
+    paper's constant guideway for the others; the other two the local part of its increments
+    (``SharedBody.local`` over the known nodes) as stage parameters."""
     x_units = 100.0 - 1.548 * np.arange(16)
     shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
     plain = VehiclePreview(TAU, V, one_source=True)
@@ -419,8 +420,13 @@ def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
         P0 = plain.step(X, _sine(X))
         P = shared.step(X, _sine(X))
     assert (P0.shape, P.shape) == ((16, TAU.size, 2), (16, TAU.size, 4))
-    np.testing.assert_array_equal(P[..., :2], P0)
-    assert shared.known_nodes[0] == 0 and shared.known_nodes[-1] == TAU.size
+    whole = plain.known_nodes == TAU.size
+    assert 0 < plain.known_nodes[~whole].max() and whole[-1]  # some units know a part only
+    np.testing.assert_array_equal(P[whole, :, :2], P0[whole])
+    # a unit that knows a part of its horizon previews none of it (its prefix would step)
+    np.testing.assert_array_equal(P[~whole, :, 0], np.repeat(P0[~whole, :1, 0], TAU.size, 1))
+    np.testing.assert_array_equal(P[~whole, :, 1], 0.0)
+    np.testing.assert_array_equal(shared.known_nodes, np.where(whole, TAU.size, 0))
     local = SharedBody(shapes).local(P0[..., 0], shared.known_nodes)
     np.testing.assert_allclose(P[..., 2:], stage_parameters(local, TAU), rtol=0, atol=1e-15)
     assert np.max(np.abs(P[8:, :, 2])) > 1e-5  # the 3 m wave (0.1 mm) is local: 16 units span 25 m

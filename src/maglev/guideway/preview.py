@@ -431,7 +431,10 @@ class VehiclePreview:
         (``maglev.vehicle.multibody.layout.body_shapes``). Given, every horizon also carries each
         unit's local part of the guideway ahead (``SharedBody``: what the bodies do not feel
         when every magnet follows its guideway), for controllers whose body rides on the whole
-        vehicle's suspension (``[preview] vehicle_body = "shared"``).
+        vehicle's suspension (``[preview] vehicle_body = "shared"``). A unit whose horizon is not
+        wholly known then gets none of it (the paper's constant guideway): with the local gap
+        reference its known prefix, which grows and shrinks by a node from sample to sample,
+        stepped its gap reference there (a 340 Hz line in unit 2's voltage on perfect state).
     felt_mean : int
         With ``body_shapes``: the gap also takes up the part of the guideway the bodies feel
         that has already arrived. ``report`` takes every unit's guideway estimate, fits it by the
@@ -613,6 +616,10 @@ class VehiclePreview:
             if self.span is not None:
                 stored = self._corrected_where_whole(stored, known, *self._span_corrected(pos))
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
+        if self.body is not None:  # with a shared body a unit previews all its horizon or nothing
+            whole = self.known_nodes >= self.node_times.size
+            known = known & whole[:, None]
+            self.known_nodes = np.where(whole, self.known_nodes, 0)
         if self.reports == "rate":
             d_nodes = integrated_horizon(d_anchor, stored, known, self.node_times)
         else:
