@@ -191,8 +191,17 @@ class SharedBody:
         if d.shape[0] != self.n_units:
             raise ValueError(f"the body shapes are for {self.n_units} units, got {d.shape[0]}")
         finite = np.isfinite(d)
-        fit = np.where(finite, d, 0.0) - self._residual(finite) @ np.where(finite, d, 0.0)
-        return np.where(finite, fit, np.nan)
+        d0 = np.where(finite, d, 0.0)
+        return np.where(finite, d0 - self._residual(finite) @ d0, np.nan)
+
+
+def _follow_two_means(means: np.ndarray, x: np.ndarray, n: int) -> np.ndarray:
+    """Two exponential means in a row, each over ``n`` samples, moved on by ``x`` (k,) where it
+    is finite; ``means`` (2, k) is updated in place. Returns the second, ``means[1]``."""
+    ok = np.isfinite(x)
+    means[0, ok] += (x[ok] - means[0, ok]) / n
+    means[1, ok] += (means[0, ok] - means[1, ok]) / n
+    return means[1]
 
 
 def anchored_horizon(d_est: np.ndarray, stored: np.ndarray, known: np.ndarray) -> np.ndarray:
@@ -642,10 +651,8 @@ class VehiclePreview:
         ok = np.isfinite(f)
         if self._felt_means is None or self._felt_means.shape != (2,) + f.shape:
             self._felt_means = np.where(ok, f, 0.0)[None, :].repeat(2, axis=0)
-        m = self._felt_means
-        m[0, ok] += (f[ok] - m[0, ok]) / self.felt_mean
-        m[1, ok] += (m[0, ok] - m[1, ok]) / self.felt_mean
-        self._gap_offset = np.where(ok, m[1] - f, 0.0)
+        mean = _follow_two_means(self._felt_means, f, self.felt_mean)
+        self._gap_offset = np.where(ok, mean - f, 0.0)
 
     def report(self, X: np.ndarray, d_est: np.ndarray, guideway: np.ndarray | None = None
                ) -> None:
@@ -663,13 +670,10 @@ class VehiclePreview:
         X = np.asarray(X, dtype=float).ravel()
         d_est = np.asarray(d_est, dtype=float).ravel()
         if self.rate_mean and self.reports == "rate":  # less each estimate's running mean
-            ok = np.isfinite(d_est)
             if self._mean is None or self._mean.shape != (2,) + d_est.shape:
                 self._mean = np.zeros((2,) + d_est.shape)
-            m = self._mean  # two exponential means in a row: little of the girder band leaks
-            m[0, ok] += (d_est[ok] - m[0, ok]) / self.rate_mean
-            m[1, ok] += (m[0, ok] - m[1, ok]) / self.rate_mean
-            d_est = d_est - m[1]
+            # two exponential means in a row: little of the girder band leaks
+            d_est = d_est - _follow_two_means(self._mean, d_est, self.rate_mean)
         if self.smoothing > 1:  # the mean of the last M reports, at the mean of their positions
             self._recent.append((X.copy(), d_est.copy()))
             if len(self._recent) > self.smoothing:

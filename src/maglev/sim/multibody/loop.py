@@ -7,7 +7,7 @@ signals (``unit_signals``), gather the 48 voltages, integrate the plant over the
 held. With a guideway preview (``maglev.guideway.preview.VehiclePreview``)
 every unit gets its horizon from what the units ahead reported up to the previous sample
 (``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2), or 4 columns with a shared car
-body's local part), then reports at its track
+body's local part, 5 with its gap offsets), then reports at its track
 position the guideway its controller used (its estimator's estimate, or, under perfect
 measurement, the true d_gw of p), or, for a preview of rates, its guideway rate (``_reported``).
 Time is accounted separately for the plant, the controllers (the bank's
@@ -160,7 +160,8 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         -> the bank's controller inputs; default ``UnitIdentity`` (full state measurement and the
         sensor readings).
     preview : optional
-        ``reset()``, ``horizon(X, d) -> (n_units, N + 1, 2 or 4)`` and ``report(X, d_used)``
+        ``reset()``, ``horizon(X, d) -> (n_units, N + 1, 2, 4 or 5)`` and ``report(X, d_used,
+        guideway=...)``
         (``VehiclePreview``): given the magnets' track positions ``X`` [m] and the d_gw of p, the
         stage-wise guideway of every unit; after the bank's step, the guideway each unit's
         controller used (``STAT_LABELS`` ``guideway``: the estimator's where one runs), or, for a
