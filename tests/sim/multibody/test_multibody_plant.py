@@ -164,3 +164,26 @@ def test_units_see_every_signal_and_the_default_observer_gives_the_controller_in
     np.testing.assert_allclose(at_rest["deflection"], dz2_nominal(v) - v.s_nom, rtol=1e-12)
     gap = PARAMS.sensors.gap
     assert np.abs(signals["meas_s"] - m["s"]).max() < abs(gap.bias) + 5 * gap.noise_std + gap.resolution
+
+
+def test_body_points_above_the_magnets_move_in_the_span_of_the_body_shapes():
+    """The car bodies are rigid and joined: the accelerations of the body points above all 48
+    magnets (``P_body_unit``) are a combination of ``body_shapes``, the shapes a shared-body
+    preview fits the guideway by, while the magnets' own accelerations are not."""
+    from maglev.vehicle.multibody.layout import body_shapes
+
+    plant = _plant(flexible=False)
+    rng = np.random.default_rng(3)
+    X = plant.initial_state()
+    X = X + 1e-4 * rng.standard_normal(X.size) * (np.abs(X) + 1e-3)  # every coordinate kicked
+    U = _nominal_voltage(plant, X) * (1.0 + 0.05 * rng.standard_normal(plant.n_units))
+    for k in range(20):
+        X = plant.step(X, U, k * plant.delta)
+    m = plant.measure(X, 20 * plant.delta)
+    B = body_shapes(plant.vehicle.layout, PARAMS.multibody.coupling)
+    H = B @ np.linalg.pinv(B)
+    a2, a1 = m["z2ddot"], m["z1ddot"]
+    assert np.ptp(a2) > 1e-3  # the bodies accelerate, unevenly along the vehicle
+    np.testing.assert_allclose(H @ a2, a2, rtol=0, atol=1e-9 * np.abs(a2).max())
+    # and the check can fail: the magnets' accelerations are no body motion
+    assert np.abs(H @ a1 - a1).max() > 0.1 * np.abs(a1).max()
