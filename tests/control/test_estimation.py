@@ -196,3 +196,49 @@ def test_the_gap_integral_lowers_the_target_force_for_a_gap_below_s_nom():
     assert F == -0.025 * load
     gi.reset()
     assert gi(0.0) == 0.0
+
+
+def test_each_accelerometer_carries_its_own_model_error():
+    """The magnet's and the car body's acceleration each add their own model error to their
+    sensor's noise; the other sensors keep theirs, and C1M's filter, which reads no body
+    accelerometer, does not depend on the body's."""
+    e = PARAMS.estimation
+    s = PARAMS.sensors
+    R = _estimator("C2M").ekf.R
+    noise = np.array([sn.noise_std**2 + sn.resolution**2 / 12.0 for sn in s.by_signal()])
+    model = {"z1ddot": e.acceleration_model_std, "z2ddot": e.body_acceleration_model_std}
+    assert e.body_acceleration_model_std != e.acceleration_model_std  # the test can tell them apart
+    for i, name in enumerate(s.SIGNALS):
+        np.testing.assert_allclose(R[i], noise[i] + model.get(name, 0.0) ** 2, rtol=1e-12)
+    other = with_overrides(PARAMS, {"estimation.body_acceleration_model_std": 1.0})
+    np.testing.assert_array_equal(_estimator("C1M", other).ekf.R, _estimator("C1M").ekf.R)
+    assert _estimator("C2M", other).ekf.R[4] > R[4]
+
+
+def test_trusting_the_body_accelerometer_more_pins_its_bias():
+    """At rest, 3 s of noisy readings: with the body accelerometer's model error 0.03 instead of
+    0.3 m/s^2 the filter tells the sensor's bias from the body's motion. Over the last 2 s the
+    bias estimate's error (its wander, what C2M's body feedback acts on at low frequency) is
+    3.6 times smaller (seed 11: 1.1 against 3.9 mm/s^2; asserted at 2x), its own std smaller,
+    and the gap and the magnet's velocity as before (within 5 %)."""
+    def settled(body_std: float) -> tuple[np.ndarray, np.ndarray]:
+        params = with_overrides(PARAMS, {"estimation.body_acceleration_model_std": body_std})
+        est = _estimator("C2M", params)
+        ekf, aug = est.ekf, est.ekf.aug
+        h = ca.Function("h", [aug._xa, aug._U], [aug.h])
+        truth = aug.nominal()
+        y_true = np.asarray(h(truth, est.model.U_nom), float).ravel()
+        ekf.start(truth)
+        rng = np.random.default_rng(11)
+        err = []
+        for k in range(3000):
+            ekf.update(y_true + np.sqrt(ekf.R) * rng.standard_normal(aug.m), est.model.U_nom)
+            if k >= 1000:
+                err.append(ekf.x - truth)
+        rows = [aug.index[n] for n in ("b2", "ds", "z1dot")]
+        return np.std(err, axis=0)[rows], np.sqrt(np.diag(ekf.P))[rows]
+
+    (err_t, sd_t), (err_l, sd_l) = settled(0.03), settled(0.3)
+    assert err_t[0] < 0.5 * err_l[0]
+    assert sd_t[0] < 0.9 * sd_l[0]
+    np.testing.assert_allclose(err_t[1:], err_l[1:], rtol=0.05)

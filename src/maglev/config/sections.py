@@ -472,8 +472,13 @@ class EstimationParams(Section):
         1e-10, gt=0.0, le=1.0, description="random walk of the deflection sensor's bias (and of slow "
         "level-control motion), spectral density [m^2/s]")
     acceleration_model_std: float = Field(
-        0.3, ge=0.0, le=100.0, description="the control model's error on the accelerations the "
-        "accelerometers read (vibration modes it does not have), added to their noise [m/s^2]")
+        0.3, ge=0.0, le=100.0, description="the control model's error on the magnet's "
+        "acceleration the magnet accelerometer reads (vibration modes it does not have), added "
+        "to its noise [m/s^2]")
+    body_acceleration_model_std: float = Field(
+        0.03, ge=0.0, le=100.0, description="the same for the car body's acceleration the body "
+        "accelerometer reads (the unit's model carries its own share of the body; the detailed "
+        "vehicle's bodies are shared) [m/s^2]")
     gap_integral_time: float = Field(
         10.0, ge=0.0, le=1e3, description="integral action on the estimated gap error for the "
         "offset-free targets, time constant [s] (0: none; the disturbance force alone)")

@@ -79,7 +79,8 @@ def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimat
     """The ``KalmanEstimator`` of ``model`` on the sensors of ``params``.
 
     Measurement noise: each sensor's noise variance plus its quantisation's, resolution^2 / 12;
-    the accelerometers' also the model's own acceleration error (``acceleration_model_std``).
+    the accelerometers' also the model's own acceleration error (``acceleration_model_std`` for
+    the magnet's, ``body_acceleration_model_std`` for the car body's).
     Initial uncertainty: the gap to 3x its sensor's noise, the electrical states 0.5 A (2 % of
     I_nom) and alike, the rest at the scale of a ride (velocities 0.05 m/s, body position,
     guideway 1 mm and 0.05 m/s, force 10 % of the load, accelerometer biases 0.1 m/s^2,
@@ -90,8 +91,10 @@ def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimat
                          params.controller.delta)
     sensors = params.sensors.by_signal()[: aug.m]
     R = np.array([sn.noise_std**2 + sn.resolution**2 / 12.0 for sn in sensors])
-    accel = [i for i, name in enumerate(aug.measured) if name in ("z1ddot", "z2ddot")]
-    R[accel] += params.estimation.acceleration_model_std**2
+    model_std = {"z1ddot": params.estimation.acceleration_model_std,
+                 "z2ddot": params.estimation.body_acceleration_model_std}
+    for i, name in enumerate(aug.measured):
+        R[i] += model_std.get(name, 0.0) ** 2
     scale = {"ds": 3.0 * np.sqrt(R[0]), "dz2": 1e-3, "z1dot": 0.05, "z2dot": 0.05,
              "d_gw": 1e-3, "d_gw_dot": 0.05, "F_d": 0.1 * params.vehicle.load, "b1": 0.1,
              "b2": 0.1, "b3": 1e-3}
