@@ -86,3 +86,31 @@ def test_without_eddy_currents_plant_and_controller_have_the_papers_magnet(tmp_p
     r = run("two-mass", ctrl, p, out_dir=tmp_path)
     assert r.complete and r.path.exists()
     assert int(r.dataset.attrs["solver_failures"]) == 0
+
+
+def test_plant_sensors_change_the_readings_and_not_the_filters(tmp_path):
+    """``plant_sensors``: the readings come from the sensors given, the filter keeps the noise
+    model of the parameter set, and the file records the sensors given. With the gap sensor's
+    noise (10 um) taken out of the readings the filter's gap estimate wanders less about the
+    truth (its error less its mean, the sensor's unobservable 10 um bias; C1M, 0.3 s on the EKF;
+    only the gap's noise differs between the two rides; 4.6 against 8.1 um, asserted below 0.8)."""
+    from maglev.config import SensorsParams
+    from maglev.control import build_controller
+
+    p = with_overrides(load_params(), {"scenario.duration": 0.3, "estimation.method": "ekf"})
+    quiet = with_overrides(p, {"sensors.gap.noise_std": 0.0}).sensors
+
+    def ride(plant_sensors):  # noqa: ANN001, ANN202
+        ctrl = build_controller("C1M", p, weights="two-mass-study-C1M")
+        r = run("two-mass", ctrl, p, plant_sensors=plant_sensors)
+        assert r.complete
+        d = r.dataset
+        err = (d["est_gap_error"] - d["gap_error"]).values[d.time.values >= 0.1]
+        return d, ctrl.estimator.ekf.R.copy(), float(np.std(err))  # less the sensor's bias
+
+    d_file, R_file, err_file = ride(None)
+    d_quiet, R_quiet, err_quiet = ride(quiet)
+    np.testing.assert_array_equal(R_quiet, R_file)
+    assert "plant_sensors" not in d_file.attrs
+    assert SensorsParams.model_validate_json(d_quiet.attrs["plant_sensors"]) == quiet
+    assert err_quiet < 0.8 * err_file

@@ -22,7 +22,13 @@ from pathlib import Path
 import xarray as xr
 
 from maglev._util.atomic import AtomicWriteError
-from maglev.config import ParameterSet, load_params, params_to_toml, with_overrides
+from maglev.config import (
+    ParameterSet,
+    SensorsParams,
+    load_params,
+    params_to_toml,
+    with_overrides,
+)
 from maglev.guideway.profile import GuidewayProfile, guideway_profile
 from maglev.magnet.factory import plant_magnet
 from maglev.sim.loop import LoopOutcome, Observer, ProgressLog, plant_parameters, plant_substeps
@@ -67,7 +73,7 @@ def run(study: str | Study, controller, params: ParameterSet | None = None, *,  
         out_dir: str | Path | None = None, progress: Progress | None = None,
         on_ready: Callable[[float], None] | None = None, n_workers: int = 2,
         observer: Observer | None = None, throw: bool = True, overwrite: bool = True,
-        preview: str | None = None) -> RunResult:
+        preview: str | None = None, plant_sensors: SensorsParams | None = None) -> RunResult:
     """Run ``controller`` through ``study`` on ``params``.
 
     Parameters
@@ -102,6 +108,10 @@ def run(study: str | Study, controller, params: ParameterSet | None = None, *,  
         Guideway preview of the controllers (default ``params.controller.preview``): ``vehicle``
         (multibody: from the units ahead), ``map`` (a stored map with the ``[preview]`` error;
         rigid profiles only), ``none`` (the paper's constant guideway).
+    plant_sensors : SensorsParams, optional
+        The sensors the readings come from, default ``params.sensors``, which the filters are
+        always designed for: a sensor worse or better than its filter believes (e.g. one sensor's
+        noise taken out to see where it goes). Recorded in the attribute ``plant_sensors``.
 
     Returns
     -------
@@ -115,13 +125,16 @@ def run(study: str | Study, controller, params: ParameterSet | None = None, *,  
         progress = ProgressLog(f"{study.name} {getattr(controller, 'name', controller)}",
                                params.controller.delta)
     if study.vehicle == "two_mass":
-        result = _run_two_mass(study, controller, params, progress, observer)
+        result = _run_two_mass(study, controller, params, progress, observer, plant_sensors)
     elif study.vehicle == "multibody":
         if not isinstance(controller, str):
             raise TypeError("a multibody study builds its 48 controllers itself: pass a preset name")
-        result = _run_multibody(study, controller, params, progress, on_ready, n_workers)
+        result = _run_multibody(study, controller, params, progress, on_ready, n_workers,
+                                plant_sensors)
     else:
         raise ValueError(f"unknown vehicle {study.vehicle!r} of study {study.name!r}")
+    if plant_sensors is not None:
+        result.dataset.attrs["plant_sensors"] = plant_sensors.model_dump_json()
     _log_run_end(result)
     if out_dir is not None:
         target = Path(out_dir) / f"{study.name}_{run_name(result.controller, params.controller.preview)}.nc"
@@ -246,7 +259,8 @@ def study_attrs(study: Study, controller: str, params: ParameterSet, plant_dt: f
 
 
 def _run_two_mass(study: Study, controller, params: ParameterSet,  # noqa: ANN001
-                  progress: Progress | None, observer: Observer | None) -> RunResult:
+                  progress: Progress | None, observer: Observer | None,
+                  plant_sensors: SensorsParams | None = None) -> RunResult:
     from maglev.control import build_controller
     from maglev.control.nmpc.describe import controller_config
     from maglev.sim.two_mass.loop import LoopOptions, run_closed_loop
@@ -262,7 +276,8 @@ def _run_two_mass(study: Study, controller, params: ParameterSet,  # noqa: ANN00
     options = LoopOptions(duration=sc.duration, speed=sc.speed, s_nom=params.vehicle.s_nom,
                           I_nom=controller.spec.model.I_nom,
                           computation_delay=sc.computation_delay, seed=sc.seed,
-                          guideway_rate_known=study.guideway_rate_known, sensors=params.sensors)
+                          guideway_rate_known=study.guideway_rate_known,
+                          sensors=params.sensors if plant_sensors is None else plant_sensors)
     profile = guideway_profile(params)
     preview = preview_source(params, controller.spec.node_times(), profile=profile)
     rec, outcome = run_closed_loop(plant, controller, profile, options, progress=progress,
@@ -299,9 +314,11 @@ def build_multibody_plant(params: ParameterSet, study: str | Study):  # noqa: AN
 
 
 def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Progress | None,
-                   on_ready: Callable[[float], None] | None, n_workers: int) -> RunResult:
+                   on_ready: Callable[[float], None] | None, n_workers: int,
+                   plant_sensors: SensorsParams | None = None) -> RunResult:
     from maglev.sim.multibody.control import controller_bank
     from maglev.sim.multibody.loop import run_multibody_loop
+    from maglev.sim.sensors import Sensors
     from maglev.vehicle.multibody.layout import body_shapes
 
     plant = build_multibody_plant(params, study)
@@ -316,8 +333,11 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
                                  flexible=plant.flexible, n_units=plant.n_units,
                                  extent=float(x_mag.max() - x_mag.min()),
                                  body_shapes=body_shapes(layout, params.multibody.coupling))
+        sensors = Sensors(params.sensors if plant_sensors is None else plant_sensors, plant.delta,
+                          plant.n_units, params.scenario.seed)
         rec, outcome, timing = run_multibody_loop(plant, bank, params.scenario.duration,
-                                                  progress=progress, throw=False, preview=preview)
+                                                  progress=progress, throw=False, preview=preview,
+                                                  sensors=sensors)
         configs = bank.configs(study.weights)
     finally:
         bank.close()
