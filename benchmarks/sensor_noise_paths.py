@@ -7,7 +7,7 @@ Rides the multibody study once with the sensors of the parameter file, then once
 named in ``--quiet`` (default: all five) with that sensor's noise taken out of the readings only
 (``maglev.studies.run``'s ``plant_sensors``). The filters keep the measurement noise of the
 parameter file: ``[sensors]`` sets both the readings and the filters' noise model, and a filter
-told that its deflection sensor is noise-free trusts it so far that the vehicle lost its position
+told that its deflection sensor is noise-free trusts it so far that the gaps swung by 4.9 mm RMS
 in a trial. Every ride draws the same noise for the other sensors (``maglev.sim.sensors``).
 
 Prints one JSON object: per ride the car bodies' acceleration (front, middle, rear) per band
