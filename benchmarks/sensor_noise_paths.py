@@ -11,7 +11,7 @@ told that its deflection sensor is noise-free trusts it so far that the gaps swu
 in a trial. Every ride draws the same noise for the other sensors (``maglev.sim.sensors``).
 
 Prints one JSON object: per ride the car bodies' acceleration (front, middle, rear) per band
-``BANDS_HZ`` [1e-4 m/s^2] after ``--t0`` (Welch, 2 s segments) and the gap RMSE over all units
+``BANDS_HZ`` [1e-4 m/s^2] after ``--t0`` (the record's periodogram) and the gap RMSE over all units
 [mm]. The results files go to ``--out`` (default a temporary folder).
 """
 
@@ -24,8 +24,8 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from scipy import signal
 
+from maglev.analysis import band_rms
 from maglev.config import ParameterSet, SensorsParams, load_params, with_overrides
 from maglev.studies import run
 
@@ -36,10 +36,8 @@ that harmonic, the band of the sensors' noise through C2M's feedback, above it [
 
 def body_bands(z2ddot: np.ndarray, fs: float) -> list[list[float]]:
     """RMS [1e-4 m/s^2] of each section's body acceleration ``z2ddot`` (time, 3) [m/s^2] per
-    band of ``BANDS_HZ``, shape (3, len(BANDS_HZ))."""
-    f, p = signal.welch(z2ddot, fs=fs, nperseg=min(2 * int(fs), z2ddot.shape[0]), axis=0)
-    df = f[1] - f[0]
-    return [[float(1e4 * np.sqrt(p[(f >= a) & (f < b), j].sum() * df)) for a, b in BANDS_HZ]
+    band of ``BANDS_HZ`` (``maglev.analysis.band_rms``), shape (3, len(BANDS_HZ))."""
+    return [[1e4 * band_rms(z2ddot[:, j], fs, a, b) for a, b in BANDS_HZ]
             for j in range(z2ddot.shape[1])]
 
 

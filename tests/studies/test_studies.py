@@ -88,7 +88,7 @@ def test_without_eddy_currents_plant_and_controller_have_the_papers_magnet(tmp_p
     assert int(r.dataset.attrs["solver_failures"]) == 0
 
 
-def test_plant_sensors_change_the_readings_and_not_the_filters(tmp_path):
+def test_plant_sensors_change_the_readings_and_not_the_filters():
     """``plant_sensors``: the readings come from the sensors given, the filter keeps the noise
     model of the parameter set, and the file records the sensors given. With the gap sensor's
     noise (10 um) taken out of the readings the filter's gap estimate wanders less about the

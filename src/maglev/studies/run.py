@@ -333,8 +333,8 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
                                  flexible=plant.flexible, n_units=plant.n_units,
                                  extent=float(x_mag.max() - x_mag.min()),
                                  body_shapes=body_shapes(layout, params.multibody.coupling))
-        sensors = Sensors(params.sensors if plant_sensors is None else plant_sensors, plant.delta,
-                          plant.n_units, params.scenario.seed)
+        sensors = (None if plant_sensors is None else  # None: the loop's, from the parameters
+                   Sensors(plant_sensors, plant.delta, plant.n_units, params.scenario.seed))
         rec, outcome, timing = run_multibody_loop(plant, bank, params.scenario.duration,
                                                   progress=progress, throw=False, preview=preview,
                                                   sensors=sensors)
