@@ -13,6 +13,13 @@ from maglev.control.nmpc.builder import kalman_estimator
 from maglev.control.nmpc.description import describe
 
 PARAMS = with_overrides(load_params(), {"estimation.method": "ekf"})
+FORMS = ("model", "accelerometer")
+"""How the filter predicts the magnet's and the body's motion (``magnet_motion``, ``body_motion``)."""
+
+
+def _form(form: str, params=PARAMS):  # noqa: ANN001, ANN202
+    return with_overrides(params, {"estimation.magnet_motion": form,
+                                   "estimation.body_motion": form})
 
 
 def _estimator(name: str, params=PARAMS):  # noqa: ANN001, ANN202
@@ -21,11 +28,7 @@ def _estimator(name: str, params=PARAMS):  # noqa: ANN001, ANN202
 
 def _linearised(est):  # noqa: ANN001, ANN202
     """Discrete A (n, n), C (m, n) of the filter's model at the equilibrium, and the state scale."""
-    aug = est.ekf.aug
-    phi, A = aug.transition()
-    x, U = aug._xa, aug._U
-    f = ca.Function("lin", [x, U], [A, ca.jacobian(aug.h, x)])
-    A, C = (np.asarray(v, float) for v in f(aug.nominal(), est.model.U_nom))
+    A, _, C = est.ekf.aug.linearised()
     return A, C, np.sqrt(np.diag(est.ekf.P0))
 
 
@@ -40,9 +43,10 @@ def _pbh_margin(A: np.ndarray, C: np.ndarray, T: np.ndarray, R: np.ndarray) -> f
                for lam in np.linalg.eigvals(Az))
 
 
+@pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("name", ["C1M", "C2M"])
-def test_augmented_model_is_observable_with_the_units_sensors(name):
-    est = _estimator(name)
+def test_augmented_model_is_observable_with_the_units_sensors(name, form):
+    est = _estimator(name, _form(form))
     A, C, T = _linearised(est)
     margin = _pbh_margin(A, C, T, est.ekf.R)
     # every mode, the common vertical drift of vehicle and guideway included, is seen; the margin
@@ -52,12 +56,13 @@ def test_augmented_model_is_observable_with_the_units_sensors(name):
     assert _pbh_margin(A, C[1:], T, est.ekf.R[1:]) < 1e-9
 
 
+@pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("name", ["C1M", "C2M"])
-def test_filter_converges_from_a_wrong_start(name):
+def test_filter_converges_from_a_wrong_start(name, form):
     """A unit at rest at its equilibrium, the filter started 0.5 mm, 20 mm/s, 2 A and 1 kN off:
     after 3 s every state error is inside three of the filter's own standard deviations and the
-    force error below 2 % of the load."""
-    est = _estimator(name)
+    force error below 2 % of the load (the accelerometers, read as inputs too, reading rest)."""
+    est = _estimator(name, _form(form))
     ekf, aug = est.ekf, est.ekf.aug
     h = ca.Function("h", [aug._xa, aug._U], [aug.h])
     truth = aug.nominal()
@@ -78,6 +83,54 @@ def test_filter_converges_from_a_wrong_start(name):
     assert abs(err[i["F_d"]]) < 0.02 * PARAMS.vehicle.load
 
 
+def test_an_accelerometer_read_as_input_drives_its_velocity():
+    """With the accelerometers as inputs and every reading missing, one prediction from the
+    equilibrium is kinematics: readings a0 at the sample's start and a1 at its end (linear in
+    between) give the magnet and the body the velocity delta (a0 + a1) / 2 and the gap
+    delta^2 (a0 / 3 + a1 / 6) (RK4 integrates this exactly); the velocities' process noise is the
+    accelerometers' noise variance times delta. In the model form the same readings change
+    nothing: they are no input there."""
+    params = _form("accelerometer")
+    est = _estimator("C2M", params)
+    ekf, aug = est.ekf, est.ekf.aug
+    assert aug.inputs == ("z1ddot", "z2ddot")
+    d = aug.delta
+    a0, a1 = np.array([0.4, -0.02]), np.array([1.0, 0.05])
+    ekf.start(aug.nominal())
+    ekf.update(np.full(aug.m, np.nan), est.model.U_nom, np.concatenate([a0, a1]))
+    i = aug.index
+    np.testing.assert_allclose(ekf.x[[i["z1dot"], i["z2dot"]]], d * (a0 + a1) / 2, rtol=1e-9)
+    np.testing.assert_allclose(ekf.x[i["ds"]], d**2 * (a0[0] / 3 + a1[0] / 6), rtol=1e-6)
+    s = params.sensors
+    for name, sensor in (("z1dot", s.magnet_accelerometer), ("z2dot", s.body_accelerometer)):
+        assert aug.q[i[name]] == pytest.approx((sensor.noise_std**2 + sensor.resolution**2 / 12) * d)
+    assert _estimator("C1M", params).ekf.aug.inputs == ("z1ddot",)  # no body in its model
+    model = _estimator("C2M", _form("model")).ekf
+    model.start(model.aug.nominal())
+    model.update(np.full(model.aug.m, np.nan), est.model.U_nom, np.zeros(0))
+    np.testing.assert_allclose(model.x[model.aug.index["z1dot"]], 0.0, atol=1e-15)
+
+
+def test_with_the_accelerometers_as_inputs_the_deflection_noise_barely_reaches_the_velocities():
+    """The stationary filter's response from the deflection reading to its magnet and body
+    velocity estimates at 30 Hz (in the band where C2M's feedback turns that sensor's noise
+    into the car bodies' vibration). In the model form the velocities follow the position the
+    deflection reads (the accelerometers see only the model's force balance, never its error);
+    with them as inputs the response is 13 and 40 times smaller (asserted at 5x)."""
+    def response(form: str) -> np.ndarray:
+        ekf = _estimator("C2M", _form(form)).ekf
+        aug = ekf.aug
+        K, _ = ekf.stationary()
+        A, _, H = aug.linearised()
+        F = (np.eye(aug.n) - K @ H) @ A
+        z = np.exp(2j * np.pi * 30.0 * aug.delta)
+        r = np.linalg.solve(z * np.eye(aug.n) - F, z * K[:, aug.measured.index("deflection")])
+        return np.abs(r[[aug.index["z1dot"], aug.index["z2dot"]]])
+
+    model, inputs = response("model"), response("accelerometer")
+    assert np.all(inputs < model / 5.0), (model, inputs)
+
+
 def test_missing_measurements_leave_the_prediction_alone():
     est = _estimator("C2M")
     ekf, aug = est.ekf, est.ekf.aug
@@ -85,9 +138,9 @@ def test_missing_measurements_leave_the_prediction_alone():
     x0[aug.index["ds"]] = 2e-4
     ekf.start(x0)
     P0 = ekf.P.copy()
-    phi, A = aug.transition()
-    f = ca.Function("pred", [aug._xa, aug._U], [phi, A])
-    x_pred, A = (np.asarray(v, float) for v in f(x0, est.model.U_nom))
+    phi, A, ends = aug.transition()
+    f = ca.Function("pred", [aug._xa, aug._U, ends], [phi, A])
+    x_pred, A = (np.asarray(v, float) for v in f(x0, est.model.U_nom, np.zeros(ends.numel())))
     ekf.update(np.full(aug.m, np.nan), est.model.U_nom)
     np.testing.assert_allclose(ekf.x, x_pred.ravel(), rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(ekf.P, A @ P0 @ A.T + ekf.Qd, rtol=1e-9, atol=1e-20)
@@ -220,9 +273,11 @@ def test_trusting_the_body_accelerometer_more_pins_its_bias():
     0.3 m/s^2 the filter tells the sensor's bias from the body's motion. Over the last 2 s the
     bias estimate's error (its wander, what C2M's body feedback acts on at low frequency) is
     3.6 times smaller (seed 11: 1.1 against 3.9 mm/s^2; asserted at 2x), its own std smaller,
-    and the gap and the magnet's velocity as before (within 5 %)."""
+    and the gap and the magnet's velocity as before (within 5 %). The model form, where that
+    reading is the body's only acceleration information beside the model."""
     def settled(body_std: float) -> tuple[np.ndarray, np.ndarray]:
-        params = with_overrides(PARAMS, {"estimation.body_acceleration_model_std": body_std})
+        params = with_overrides(_form("model"),
+                                {"estimation.body_acceleration_model_std": body_std})
         est = _estimator("C2M", params)
         ekf, aug = est.ekf, est.ekf.aug
         h = ca.Function("h", [aug._xa, aug._U], [aug.h])

@@ -488,7 +488,19 @@ class EstimationParams(Section):
     current_offset_std: float = Field(
         0.05, ge=0.0, le=10.0, description="the current sensor's offset as the filter's designer "
         "knows it, std for the consider covariance (not estimated) [A]")
+    magnet_motion: Literal["model", "accelerometer"] = Field(
+        "accelerometer", description="how each unit's filter predicts the magnet's motion: by the "
+        "control model's force balance (the magnet accelerometer only a measurement of it), or "
+        "with the magnet accelerometer's reading as the prediction's input as well "
+        "(``maglev.control.estimation``, 'Accelerometers as inputs')")
+    body_motion: Literal["model", "accelerometer"] = Field(
+        "accelerometer", description="the same for the car body above the unit: by its own air "
+        "spring in the two-mass model, or with the body accelerometer's reading as input as "
+        "well (whatever moves the body, the other units included); no effect for a single-mass "
+        "model")
     velocity_psd: float = Field(1e-4, ge=0.0, le=1e3, description="model error on the magnet's "
-                                "and the body's velocity, spectral density [m^2/s^3]")
+                                "and the body's velocity, spectral density [m^2/s^3] (where "
+                                "the model predicts them; an accelerometer read as an input "
+                                "puts its own noise there instead)")
     current_psd: float = Field(1e-2, ge=0.0, le=1e6, description="model error on each electrical "
                                "state, spectral density [A^2/s]")

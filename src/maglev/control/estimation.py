@@ -48,6 +48,25 @@ gain [K; 0] and the measurement matrix [H, D] (D puts bs on the gap row, bI on t
 Joseph form (exact for any gain). The estimate and the gain are the filter's; only this covariance differs
 from P, and the NEES against the truth is taken with it (``consider=False``: with P).
 
+Accelerometers as inputs (``FilterTuning.magnet_acceleration_psd``, ``body_acceleration_psd``;
+``[estimation] magnet_motion``, ``body_motion``): in the model form the magnet's and the body's
+velocities follow the control model's force balance (white ``velocity_psd`` for what it misses),
+and each accelerometer reads that model's acceleration. An accelerometer then corrects the
+states the force balance depends on, never the model's own error, so the velocities' random
+walk is held only by positions: the deflection sensor's (z2 - z1) and the gap's. On the 48-unit
+vehicle that made the deflection sensor's noise (0.05 mm) the largest part of every unit's
+voltage between 5 and 500 Hz, through the estimated magnet and body velocities, whatever the
+process noise (``benchmarks/estimator_noise_paths.py``). As inputs, the readings drive the
+velocities directly (z1dot' = z1ddot_meas - b1, z2dot' = z2ddot_meas - b2; whatever moves the
+magnet or the body: the magnet's vibration on its chassis, the other units through the shared
+body), so above a few hertz position follows from the accelerometers, and the deflection and gap
+only correct the slow drift and the biases. Each reading stays a measurement of the force
+balance as well (with its ``acceleration_model_std``): that is what still estimates F_d and ties
+the body's height to its spring (without it dz2 and the deflection sensor's bias b3 are one
+unobservable sum). The reading's noise then enters twice; the filter ignores that correlation,
+which is the sensor's variance against the model error's (0.24 % of the magnet row's variance,
+2 % of the body's at the defaults).
+
 Discretisation: the applied voltage is held over the sample, RK4 with the control model's step
 limit (the fast coil mode of the eddy-current magnet needs 2 steps per 1 ms), the Jacobian by
 algorithmic differentiation of that RK4 map, the process noise Q_d by Van Loan's block exponential
@@ -68,7 +87,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.linalg import expm
+from scipy.linalg import expm, solve_discrete_are
 
 from maglev._util.native import compile_function
 from maglev._util.rk4 import rk4_step
@@ -86,6 +105,9 @@ MEASURED_KEYS = SensorsParams.KEYS
 CONSIDER_LABELS = ("bs", "bI")
 """The sensor offsets of the consider covariance (gap [m], current [A]): in
 ``ExtendedKalmanFilter.P_consider`` after the filter's states, never in its estimate."""
+
+_INPUT_STATES = {"z1ddot": ("z1dot", "b1"), "z2ddot": ("z2dot", "b2")}
+"""An accelerometer read as an input: the velocity it drives and the bias it carries."""
 
 NEES_LABELS = ("ds", "dz2", "z1dot", "z2dot", "dI", "d_gw_dot")
 """States whose truth a simulation knows in the controller's coordinates: the NEES is taken over
@@ -115,6 +137,14 @@ class FilterTuning:
     current_psd : float
         Model error on the coil current [A^2/s]; a second electrical state (eddy current or flux)
         gets the same relative density, scaled by its equilibrium value over I_nom.
+    magnet_acceleration_psd, body_acceleration_psd : float or None
+        None (default): the magnet (the car body) moves by the control model's force balance,
+        with ``velocity_psd`` on its velocity. A value: its acceleration is its accelerometer's
+        reading, an input of the prediction (z1dot' = z1ddot_meas - b1, z2dot' = z2ddot_meas -
+        b2), and this is the white-noise density on its velocity [m^2/s^3] (the accelerometer's
+        noise variance times the sampling period). The reading stays a measurement of the
+        force balance too (see the module's "Accelerometers as inputs"). The body's is ignored
+        for a single-mass model.
     """
 
     guideway_accel_psd: float
@@ -125,6 +155,8 @@ class FilterTuning:
     deflection_bias_psd: float
     velocity_psd: float
     current_psd: float
+    body_acceleration_psd: float | None = None
+    magnet_acceleration_psd: float | None = None
 
 
 class AugmentedModel:
@@ -143,7 +175,13 @@ class AugmentedModel:
     labels, units : tuple of str
         The filter's state, ``model.x_labels`` + (d_gw, d_gw_dot, F_d, b1[, b2, b3]).
     measured : tuple of str
-        The sensors it uses (``MEASURED``, without the car body's for a single-mass model).
+        The sensors it corrects with (``MEASURED``, without the car body's for a single-mass
+        model).
+    inputs : tuple of str
+        The accelerometers (of ``measured``) the prediction also reads as inputs:
+        ``z1ddot`` with ``tuning.magnet_acceleration_psd``, ``z2ddot`` with
+        ``tuning.body_acceleration_psd``; per sample the readings at its start and at its end,
+        linear in between.
     n, m : int
         State and measurement dimensions.
     consider_matrix : numpy.ndarray, shape (m, len(CONSIDER_LABELS))
@@ -163,17 +201,26 @@ class AugmentedModel:
         self.labels = tuple(model.x_labels) + extra
         self.units = (tuple(model.x_units) + ("m", "m/s", "N", "m/s^2")
                       + (("m/s^2", "m") if two_mass else ()))
+        body_input = two_mass and tuning.body_acceleration_psd is not None
+        magnet_input = tuning.magnet_acceleration_psd is not None
+        self.inputs = (("z1ddot",) if magnet_input else ()) + (("z2ddot",) if body_input else ())
         self.measured = MEASURED if two_mass else MEASURED[:3]
         self.n, self.m = len(self.labels), len(self.measured)
         self.index = {name: i for i, name in enumerate(self.labels)}
         sym = type(model.x)
         self.symbol_type = sym
-        xa, U = sym.sym("xa", self.n), sym.sym("U")
-        self._xa, self._U = xa, U
+        xa, U, a = sym.sym("xa", self.n), sym.sym("U"), sym.sym("a", len(self.inputs))
+        self._xa, self._U, self._a = xa, U, a
         fm = ca.Function("f", [model.x, model.u, model.p], [model.f_expl, model.y])
         given = {"d_gw": xa[nx], "d_gw_dot": xa[nx + 1], "F_d": xa[nx + 2]}  # the rest: zero
         p = ca.vertcat(*[given.get(name, 0.0) for name in PARAMETER_LABELS])
         xdot, y = fm(xa[:nx], U - model.U_nom, p)
+        if self.inputs:  # the accelerations as the accelerometers read them, less their biases
+            rows = [xdot[i] for i in range(nx)]
+            for k, name in enumerate(self.inputs):
+                velocity, bias = _INPUT_STATES[name]
+                rows[self.index[velocity]] = a[k] - xa[self.index[bias]]
+            xdot = ca.vertcat(*rows)
         t = tuning
         w_g = 2.0 * np.pi * t.guideway_frequency
         g_dot = xa[nx + 1]
@@ -194,6 +241,10 @@ class AugmentedModel:
         for name in ("z1dot", "z2dot"):
             if name in self.index:
                 q[self.index[name]] = t.velocity_psd
+        if magnet_input:
+            q[self.index["z1dot"]] = t.magnet_acceleration_psd
+        if body_input:
+            q[self.index["z2dot"]] = t.body_acceleration_psd
         n_mech = nx - model.info["electrical"].n_states
         self.n_mech = n_mech
         q[n_mech:nx] = t.current_psd * self.electrical_scale() ** 2
@@ -212,14 +263,34 @@ class AugmentedModel:
         xm_nom = np.asarray(self.model.info["xm_nom"], float)
         return np.abs(xm_nom) / float(self.model.I_nom)
 
-    def transition(self) -> tuple[ca.SX | ca.MX, ca.SX | ca.MX]:
-        """Phi(xa, U) over one sample (RK4, the voltage held) and its Jacobian dPhi/dxa."""
-        f = ca.Function("fa", [self._xa, self._U], [self.f])
+    def transition(self) -> tuple[ca.SX | ca.MX, ca.SX | ca.MX, ca.SX | ca.MX]:
+        """Phi(xa, U, a_start, a_end) over one sample (RK4, the voltage held, the ``inputs``
+        linear from their reading at the sample's start to the one at its end), its Jacobian
+        dPhi/dxa, and the symbol of [a_start, a_end] (2 len(inputs),)."""
+        f = ca.Function("fa", [self._xa, self._U, self._a], [self.f])
+        k = len(self.inputs)
+        ends = self.symbol_type.sym("a_ends", 2 * k)
         h = self.delta / self.rk4_steps
         x = self._xa
-        for _ in range(self.rk4_steps):
-            x = rk4_step(f, x, h, (self._U,))
-        return x, ca.jacobian(x, self._xa)
+
+        def a_at(frac: float):  # noqa: ANN202
+            return (1.0 - frac) * ends[:k] + frac * ends[k:]
+
+        for j in range(self.rk4_steps):
+            f0, f1 = j / self.rk4_steps, (j + 1) / self.rk4_steps
+            x = rk4_step(f, x, h, (self._U, a_at(f0)), (self._U, a_at(0.5 * (f0 + f1))),
+                         (self._U, a_at(f1)))
+        return x, ca.jacobian(x, self._xa), ends
+
+    def linearised(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sample map at the equilibrium (voltage U_nom, input readings zero):
+        A = dPhi/dxa (n, n), G = dPhi/d[a_start, a_end] (n, 2 len(inputs)) and the
+        measurement's H = dh/dxa (m, n)."""
+        phi, A, ends = self.transition()
+        f = ca.Function("lin", [self._xa, self._U, ends],
+                        [A, ca.jacobian(phi, ends), ca.jacobian(self.h, self._xa)])
+        return tuple(np.asarray(v, float) for v in f(self.nominal(), self.model.U_nom,
+                                                      np.zeros(ends.numel())))
 
     def nominal(self) -> np.ndarray:
         """The filter state at the model's equilibrium (guideway and disturbances zero), (n,)."""
@@ -227,8 +298,9 @@ class AugmentedModel:
 
     def discrete_process_noise(self) -> np.ndarray:
         """Q_d (n, n) of one sample, Van Loan's block exponential at the equilibrium."""
-        A = np.asarray(ca.Function("A", [self._xa, self._U], [ca.jacobian(self.f, self._xa)])(
-            self.nominal(), self.model.U_nom), float)
+        A = np.asarray(ca.Function("A", [self._xa, self._U, self._a],
+                                   [ca.jacobian(self.f, self._xa)])(
+            self.nominal(), self.model.U_nom, np.zeros(len(self.inputs))), float)
         n = self.n
         M = np.zeros((2 * n, 2 * n))
         M[:n, :n] = -A
@@ -291,7 +363,7 @@ class ExtendedKalmanFilter:
         P = sym.sym("P", n, n)
         Pc = sym.sym("Pc", n + nc, n + nc)
         y, mask = sym.sym("y", m), sym.sym("mask", m)
-        phi, A = aug.transition()
+        phi, A, a_ends = aug.transition()
         # prediction, then the correction at the predicted state
         Pp = A @ P @ A.T + ca.DM(self.Qd)
         hf = ca.Function("h", [x, U], [aug.h, ca.jacobian(aug.h, x)])
@@ -317,7 +389,7 @@ class ExtendedKalmanFilter:
         IKHc = ca.DM.eye(n + nc) - Kc @ Hc
         Pcu = IKHc @ Pcp @ IKHc.T + Kc @ R_eff @ Kc.T
         Pcu = 0.5 * (Pcu + Pcu.T)
-        step = ca.Function("ekf_step", [x, P, Pc, y, mask, U], [xu, Pu, Pcu, nis, innov])
+        step = ca.Function("ekf_step", [x, P, Pc, y, mask, U, a_ends], [xu, Pu, Pcu, nis, innov])
         self._step = compile_function(step, folder="estimators")
         self.reset()
 
@@ -341,19 +413,34 @@ class ExtendedKalmanFilter:
         k = self.aug.n + len(CONSIDER_LABELS)
         return self._Pc.reshape(k, k, order="F")
 
+    def stationary(self) -> tuple[np.ndarray, np.ndarray]:
+        """The gain K (n, m) and the corrected covariance P (n, n) this filter converges to at
+        the equilibrium with every reading present (the discrete algebraic Riccati equation of
+        ``aug.linearised()``, Qd and R)."""
+        A, _, H = self.aug.linearised()
+        R = np.diag(self.R)
+        Pp = solve_discrete_are(A.T, H.T, self.Qd, R)
+        K = np.linalg.solve(H @ Pp @ H.T + R, H @ Pp).T
+        IKH = np.eye(self.aug.n) - K @ H
+        return K, IKH @ Pp @ IKH.T + K @ R @ K.T
+
     def start(self, x0: np.ndarray) -> None:
         """Set the estimate to ``x0`` (n,) with the initial covariance."""
         self.x = np.asarray(x0, float).copy()
         self._P = self.P0.ravel(order="F").copy()
         self._Pc = self.Pc0.ravel(order="F").copy()
 
-    def update(self, y: np.ndarray, U_prev: float) -> np.ndarray:
-        """Predict over the last sample (voltage ``U_prev`` [V] held) and correct with ``y`` (m,);
-        NaN entries of ``y`` are treated as missing. Returns the estimate (n,)."""
+    def update(self, y: np.ndarray, U_prev: float, a_ends: np.ndarray | None = None
+               ) -> np.ndarray:
+        """Predict over the last sample (voltage ``U_prev`` [V] held; the model's ``inputs``
+        ``a_ends`` = [readings at the sample's start, at its end] (2 len(inputs),), SI) and
+        correct with ``y`` (m,); NaN entries of ``y`` are treated as missing. Returns the
+        estimate (n,)."""
         y = np.asarray(y, float)
         mask = np.isfinite(y).astype(float)
+        a_ends = np.zeros(2 * len(self.aug.inputs)) if a_ends is None else a_ends
         x, P, Pc, nis, innov = self._step(self.x, self._P, self._Pc, np.where(mask > 0, y, 0.0),
-                                          mask, U_prev)
+                                          mask, U_prev, a_ends)
         self.x, self._P, self._Pc = x, P, Pc
         self.nis, self.innovation = float(nis[0]), innov
         return x
@@ -475,6 +562,8 @@ class KalmanEstimator:
         self.integral = integral if target is not None else None
         self.rate_in_horizon = bool(rate_in_horizon)
         self.measured_labels = MEASURED_KEYS[: aug.m]
+        self._i_in = [aug.measured.index(n) for n in aug.inputs]
+        self._n_in = len(aug.inputs)
         self.estimate_labels = aug.labels
         self._applied = AppliedVoltage(delay_samples)
         self._nx = model.nx
@@ -494,6 +583,7 @@ class KalmanEstimator:
         if self.integral is not None:
             self.integral.reset()
         self._U_prev: float | None = None
+        self._a_prev = np.zeros(self._n_in)
         self._offsets[:] = 0.0
         self._gw[:] = 0.0
 
@@ -514,11 +604,14 @@ class KalmanEstimator:
         """The controller's state (nx,) from this sample's sensors ``y_meas`` (``measured_labels``,
         SI, absolute). ``p`` (the loop's guideway) is not used: the guideway is estimated."""
         y = np.asarray(y_meas, float)
+        a = y[self._i_in]
+        a = np.where(np.isfinite(a), a, self._a_prev)  # a missing input reading: the last one
         if self.ekf.x is None or self._U_prev is None:
             self.ekf.start(self._start(y))
             xa = self.ekf.x
         else:
-            xa = self.ekf.update(y, self._U_prev)
+            xa = self.ekf.update(y, self._U_prev, np.concatenate([self._a_prev, a]))
+        self._a_prev = a
         i = self._i
         self._gw[0] = xa[i["d_gw"]]
         self._gw[1] = xa[i["d_gw_dot"]] if self.rate_in_horizon else 0.0

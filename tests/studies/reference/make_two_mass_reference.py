@@ -29,7 +29,8 @@ COUNT_KEYS = ("solver_failures",)
 """Compared exactly."""
 SETTINGS = ("controller.electrical", "controller.magnet_eval", "controller.nlp_tol", "magnet.kind",
             "magnet.tau_eddy", "scenario.plant_dt", "scenario.seed", "estimation.method",
-            "estimation.gap_integral_time", "estimation.body_acceleration_model_std")
+            "estimation.gap_integral_time", "estimation.body_acceleration_model_std",
+            "estimation.magnet_motion", "estimation.body_motion")
 """Parameters recorded beside the numbers (what the numbers depend on most)."""
 OUT = Path(__file__).with_name("two_mass_short.json")
 
