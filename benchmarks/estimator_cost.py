@@ -2,7 +2,9 @@
 
     .venv/bin/python benchmarks/estimator_cost.py [--samples 3000]
 
-For C1M and C2M on the shipped parameters: the wall time of ``KalmanEstimator.state`` (the
+For C1M and C2M on the shipped parameters, each with the accelerometers read as measurements
+only (``[estimation] magnet_motion = body_motion = "model"``) and as inputs too
+(``"accelerometer"``, shipped), rows interleaved: the wall time of ``KalmanEstimator.state`` (the
 compiled prediction-correction step plus its Python around it) and of the compiled step alone,
 median / p99 / max [ms], with noisy sensor readings around the equilibrium. Compare the ratio to
 the controller's solve time from ``maglev bench realtime`` measured at the same time: absolute
@@ -21,9 +23,11 @@ from maglev.control.nmpc.builder import kalman_estimator
 from maglev.control.nmpc.description import describe
 
 
-def measure(name: str, samples: int) -> dict[str, float]:
-    """Wall-time statistics [ms] of the estimator of preset ``name``."""
-    params = with_overrides(load_params(), {"estimation.method": "ekf"})
+def measure(name: str, samples: int, form: str) -> dict[str, float]:
+    """Wall-time statistics [ms] of the estimator of preset ``name`` in ``form``."""
+    params = with_overrides(load_params(), {"estimation.method": "ekf",
+                                            "estimation.magnet_motion": form,
+                                            "estimation.body_motion": form})
     est = kalman_estimator(describe(name, params).spec.model, params)
     ekf, m = est.ekf, est.model
     v = params.vehicle
@@ -34,6 +38,7 @@ def measure(name: str, samples: int) -> dict[str, float]:
     est.state(y0, np.zeros(2))
     est.applied(m.U_nom)
     full, step = [], []
+    a_ends = np.zeros(2 * len(ekf.aug.inputs))  # the accelerometers' readings at rest
     for _ in range(samples):
         y = y0 + sd * rng.standard_normal(y0.size)
         t0 = time.perf_counter()
@@ -41,7 +46,7 @@ def measure(name: str, samples: int) -> dict[str, float]:
         full.append(time.perf_counter() - t0)
         est.applied(m.U_nom)
         t0 = time.perf_counter()
-        ekf._step(ekf.x, ekf._P, ekf._Pc, y, np.ones(y.size), m.U_nom)
+        ekf._step(ekf.x, ekf._P, ekf._Pc, y, np.ones(y.size), m.U_nom, a_ends)
         step.append(time.perf_counter() - t0)
     out = {"states": ekf.aug.n, "measurements": ekf.aug.m}
     for key, v in (("state", full), ("compiled_step", step)):
@@ -56,11 +61,12 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=3000)
     args = ap.parse_args()
     for name in ("C1M", "C2M"):
-        r = measure(name, args.samples)
-        print(f"{name}: {r['states']} states, {r['measurements']} measurements; "
-              f"estimator median {r['state_median_ms']:.4f} p99 {r['state_p99_ms']:.4f} "
-              f"max {r['state_max_ms']:.3f} ms; compiled step median "
-              f"{r['compiled_step_median_ms']:.4f} ms")
+        for form in ("model", "accelerometer"):
+            r = measure(name, args.samples, form)
+            print(f"{name}, {form}: {r['states']} states, {r['measurements']} measurements; "
+                  f"estimator median {r['state_median_ms']:.4f} p99 {r['state_p99_ms']:.4f} "
+                  f"max {r['state_max_ms']:.3f} ms; compiled step median "
+                  f"{r['compiled_step_median_ms']:.4f} ms")
 
 
 if __name__ == "__main__":

@@ -193,7 +193,10 @@ def test_magnet_table_files(tmp_path, coarse_table, steps, form, cut):
 
 # --- results files --------------------------------------------------------------------------
 
-_attr_values = st.one_of(st.floats(allow_nan=True), st.integers(-5, 5), st.text(max_size=5))
+# no NUL in text: an HDF5 string attribute cannot hold one (h5py refuses to write it), so no
+# results file carries one and the damage is not a file anyone could hand over
+_attr_values = st.one_of(st.floats(allow_nan=True), st.integers(-5, 5),
+                         st.text(st.characters(exclude_characters="\x00"), max_size=5))
 
 
 @st.composite
