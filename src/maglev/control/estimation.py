@@ -155,8 +155,8 @@ class FilterTuning:
     deflection_bias_psd: float
     velocity_psd: float
     current_psd: float
-    body_acceleration_psd: float | None = None
     magnet_acceleration_psd: float | None = None
+    body_acceleration_psd: float | None = None
 
 
 class AugmentedModel:
@@ -602,7 +602,9 @@ class KalmanEstimator:
 
     def state(self, y_meas: np.ndarray, p: np.ndarray) -> np.ndarray:
         """The controller's state (nx,) from this sample's sensors ``y_meas`` (``measured_labels``,
-        SI, absolute). ``p`` (the loop's guideway) is not used: the guideway is estimated."""
+        SI, absolute). ``p`` (the loop's guideway) is not used: the guideway is estimated. An
+        accelerometer read as an input whose reading is missing (NaN) holds its last reading in
+        the prediction."""
         y = np.asarray(y_meas, float)
         a = y[self._i_in]
         a = np.where(np.isfinite(a), a, self._a_prev)  # a missing input reading: the last one

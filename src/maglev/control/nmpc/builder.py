@@ -65,22 +65,24 @@ def build_estimator(model: ControlModel, params: ParameterSet):  # noqa: ANN201
 
 def filter_tuning(params: ParameterSet, single_mass: bool) -> FilterTuning:
     """The EKF's process-noise model from ``[estimation]`` (the single-mass force density for a
-    single-mass model)."""
-    e = params.estimation
-    def input_psd(sensor) -> float:  # noqa: ANN001
-        return (sensor.noise_std**2 + sensor.resolution**2 / 12.0) * params.controller.delta
+    single-mass model). An accelerometer read as an input (``magnet_motion``, ``body_motion`` =
+    "accelerometer") puts its own noise on its velocity: the reading's variance (noise and
+    quantisation) times the sampling period."""
+    e, sensors, delta = params.estimation, params.sensors, params.controller.delta
 
-    body_psd = (input_psd(params.sensors.body_accelerometer)
-                if e.body_motion == "accelerometer" else None)
-    magnet_psd = (input_psd(params.sensors.magnet_accelerometer)
-                  if e.magnet_motion == "accelerometer" else None)
+    def input_psd(motion: str, sensor) -> float | None:  # noqa: ANN001
+        if motion != "accelerometer":
+            return None
+        return (sensor.noise_std**2 + sensor.resolution**2 / 12.0) * delta
+
     return FilterTuning(
         guideway_accel_psd=e.guideway_accel_psd, guideway_frequency=e.guideway_frequency,
         guideway_damping=e.guideway_damping,
         force_psd=e.force_psd_single_mass if single_mass else e.force_psd, bias_psd=e.bias_psd,
         deflection_bias_psd=e.deflection_bias_psd,
         velocity_psd=e.velocity_psd, current_psd=e.current_psd,
-        body_acceleration_psd=body_psd, magnet_acceleration_psd=magnet_psd)
+        magnet_acceleration_psd=input_psd(e.magnet_motion, sensors.magnet_accelerometer),
+        body_acceleration_psd=input_psd(e.body_motion, sensors.body_accelerometer))
 
 
 def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimator:
