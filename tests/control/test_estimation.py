@@ -189,19 +189,31 @@ def test_nees_is_taken_over_the_states_a_simulation_knows():
 def _at_rest_with_offset_sensors(params, samples: int = 3000):  # noqa: ANN001, ANN202
     """A unit at rest at its equilibrium read by sensors with the shipped offsets and noise: the
     estimator after ``samples`` samples, and its mean NEES against the truth over the last
-    second with the consider covariance and with the filter's own."""
+    second with the consider covariance and with the filter's own. An accelerometer read as an
+    input gets the same reading (offset, and the sensor's noise) in the prediction."""
     est = _estimator("C2M", params)
     ekf, aug = est.ekf, est.ekf.aug
     h = ca.Function("h", [aug._xa, aug._U], [aug.h])
     truth = aug.nominal()
-    offset = np.array([sn.bias for sn in params.sensors.by_signal()[: aug.m]])
+    sensors = params.sensors.by_signal()[: aug.m]
+    offset = np.array([sn.bias for sn in sensors])
+    sensor_std = np.array([sn.noise_std for sn in sensors])
     y_true = np.asarray(h(truth, est.model.U_nom), float).ravel() + offset
     ekf.start(truth)
     rng = np.random.default_rng(5)
     true = {name: float(truth[aug.index[name]]) for name in est.nees_labels}
     nees = {True: [], False: []}
+    inputs = [aug.measured.index(name) for name in aug.inputs]
+    a_prev = y_true[inputs]
     for k in range(samples):
-        ekf.update(y_true + np.sqrt(ekf.R) * rng.standard_normal(aug.m), est.model.U_nom)
+        # an accelerometer read as an input: its sensor's noise, the same in the prediction (at
+        # rest the model's force balance is exact); every other reading: noise of its R
+        sensor_noise = sensor_std * rng.standard_normal(aug.m)
+        y = y_true + np.where(np.isin(np.arange(aug.m), inputs), sensor_noise,
+                              np.sqrt(ekf.R) * rng.standard_normal(aug.m))
+        a = y[inputs]
+        ekf.update(y, est.model.U_nom, np.concatenate([a_prev, a]))
+        a_prev = a
         if k >= samples - 1000:
             for consider in nees:
                 nees[consider].append(est.nees(true, consider=consider))
