@@ -407,6 +407,65 @@ def test_only_units_with_a_whole_horizon_enter_the_fit_and_get_a_local_part():
         body.local(heave[:8])
 
 
+def test_a_unit_enters_the_fit_by_its_weight():
+    """Weights of 1 are the plain fit, bit for bit; a weight of 0 leaves the unit out of the fit
+    and its local part zero; in between, the unit's local part is its weight times its residual
+    of the weighted fit, and the others' local parts lie between those without and with it."""
+    x_units = 12.0 - 1.5 * np.arange(16)
+    body = SharedBody(_hat_shapes(x_units, np.array([12.5, -12.5])))
+    bump = np.zeros((16, TAU.size))
+    bump[5] = 1e-4 * np.sin(np.pi * TAU / TAU[-1]) ** 2
+    np.testing.assert_array_equal(body.local(bump, weights=np.ones(16)), body.local(bump))
+    out = np.ones(16)
+    out[5] = 0.0
+    n_known = np.where(np.arange(16) == 5, 0, TAU.size)
+    np.testing.assert_allclose(body.local(bump, weights=out), body.local(bump, n_known),
+                               rtol=0, atol=1e-18)
+    half = np.ones(16)
+    half[5] = 0.5
+    mid, full, none = (body.local(bump, weights=w) for w in (half, np.ones(16), out))
+    r = np.sqrt(half)[:, None]
+    B = body.shapes
+    fit = B @ (np.linalg.pinv(r * B) @ (r * bump))
+    np.testing.assert_allclose(mid[5], 0.5 * (bump[5] - fit[5]), rtol=1e-12, atol=1e-20)
+    others = np.arange(16) != 5
+    lo, hi = np.minimum(full, none)[others], np.maximum(full, none)[others]
+    assert np.all((mid[others] >= lo - 1e-18) & (mid[others] <= hi + 1e-18))
+
+
+def test_units_enter_the_bodies_fit_over_fit_entry_samples():
+    """A unit's weight in the fit counts the samples in a row its horizon has been whole, over
+    ``fit_entry``: it rises 1/20, 2/20, ... to 1 and falls to 0 when the horizon stops being
+    whole. The local part of a unit that has just entered is a small share of the one it gets
+    at weight 1, so no step of the whole local part reaches its controller in one sample."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    ramped = VehiclePreview(TAU, V, one_source=True, body_shapes=shapes, fit_entry=20)
+    at_once = VehiclePreview(TAU, V, one_source=True, body_shapes=shapes)
+    weights, first = [], None
+    for k in range(200):
+        X = x_units + V * DELTA * k
+        P = ramped.step(X, _sine(X))
+        P1 = at_once.step(X, _sine(X))
+        weights.append(ramped.fit_weights.copy())
+        if first is None and (ramped.fit_weights > 0).any():
+            first = k, ramped.fit_weights > 0, P.copy(), P1.copy()
+    w = np.array(weights)
+    whole = at_once.known_nodes == TAU.size
+    entered = np.argmax(w > 0, axis=0)
+    for u in np.nonzero(whole)[0]:
+        k0 = entered[u]
+        np.testing.assert_allclose(w[k0:k0 + 20, u], np.arange(1, 21) / 20, rtol=1e-12)
+        assert np.all(w[k0 + 20:, u] == 1.0)
+    np.testing.assert_array_equal(w[-1, ~whole], 0.0)
+    k, new, P, P1 = first
+    small = np.abs(P[new, :, 2]).max()
+    assert 0 < small < 0.1 * np.abs(P1[new, :, 2]).max()
+    np.testing.assert_array_equal(P[..., :2], P1[..., :2])  # the plain horizon is the same
+    with pytest.raises(ValueError, match="fit_entry"):
+        VehiclePreview(TAU, V, body_shapes=shapes, fit_entry=0)
+
+
 def test_vehicle_preview_with_body_shapes_adds_the_local_part_to_the_horizon():
     """The first two columns are the plain horizon for the units that know all of it, the
     paper's constant guideway for the others; the other two the local part of its increments

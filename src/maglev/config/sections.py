@@ -269,6 +269,10 @@ class PreviewParams(Section):
         "arrived (the fit of all units' guideway estimates by the body shapes) less its running "
         "mean (two exponential means in a row, each over this many samples; 0: none, the gap "
         "reference starts at the nominal gap every sample) [samples]")
+    vehicle_fit_entry: int = Field(
+        20, ge=1, le=100000, description="vehicle preview with a shared body: over how many "
+        "samples a unit whose horizon has become wholly known enters the bodies' fit, its "
+        "weight rising linearly (1: at once) [samples]")
     vehicle_learn: bool = Field(
         True, description="vehicle preview: the units read what the units ahead reported "
         "(true) or nothing (false: every horizon holds the guideway constant, the paper's "

@@ -144,7 +144,8 @@ class SharedBody:
             self._fits[key] = R
         return self._fits[key]
 
-    def local(self, d_nodes: np.ndarray, n_known: np.ndarray | None = None) -> np.ndarray:
+    def local(self, d_nodes: np.ndarray, n_known: np.ndarray | None = None,
+              weights: np.ndarray | None = None) -> np.ndarray:
         """Each unit's local part of its guideway ahead.
 
         Parameters
@@ -154,6 +155,11 @@ class SharedBody:
         n_known : numpy.ndarray of int, shape (n,), optional
             How many of each unit's first nodes are known (``VehiclePreview.known_nodes``); only
             units that know all N + 1 count. Default: all do.
+        weights : numpy.ndarray, shape (n,), optional
+            Each counting unit's weight in [0, 1] (``VehiclePreview``'s entry ramp): its share in
+            a weighted least-squares fit, and the factor on its own local part. A unit that has
+            just entered the fit, at a small weight, moves neither the fit nor its own
+            reference by much. Default: 1 for every unit.
 
         Returns
         -------
@@ -168,7 +174,17 @@ class SharedBody:
         inc = d - d[:, :1]
         finite = np.all(np.isfinite(inc), axis=1)
         used = finite if n_known is None else finite & (np.asarray(n_known) >= d.shape[1])
-        local = self._residual(used) @ np.where(used[:, None], inc, 0.0)
+        w = None if weights is None else np.clip(np.asarray(weights, dtype=float), 0.0, 1.0)
+        if w is not None:
+            used = used & (w > 0.0)
+        if w is None or np.all(w[used] == 1.0):
+            local = self._residual(used) @ np.where(used[:, None], inc, 0.0)
+        else:  # fit of sqrt(w) B to sqrt(w) inc over the used units, the residual times w
+            local = np.zeros_like(inc)
+            r = np.sqrt(w[used])[:, None]
+            B = self.shapes[used]
+            fit = B @ (np.linalg.pinv(r * B) @ (r * inc[used]))
+            local[used] = w[used, None] * (inc[used] - fit)
         local[~finite] = np.nan
         return local
 
@@ -458,6 +474,12 @@ class VehiclePreview:
         The units read what the units ahead reported (default). False: nothing is stored, every
         horizon holds the guideway constant (the paper's assumption) and has no local part; with
         ``felt_mean`` only the gap offsets act, a coordination of the units without a preview.
+    fit_entry : int
+        With ``body_shapes``: over how many samples a unit whose horizon has become wholly known
+        enters the bodies' fit, its weight rising linearly from 1 / fit_entry to 1
+        (``SharedBody.local``). 1: at once. At the start of a ride groups of units enter
+        together, and at once each got its whole local part in one sample (up to 0.9 mm over the
+        horizon) and the others' fit changed with it: six units reached the voltage bound.
 
     Attributes
     ----------
@@ -467,6 +489,9 @@ class VehiclePreview:
     corrected_nodes : numpy.ndarray of int, shape (n,)
         After ``horizon``: of those, the nodes the span correction reached (all or none of a
         unit's: a horizon half corrected would jump where the correction ends).
+    fit_weights : numpy.ndarray, shape (n,)
+        After ``horizon`` with ``body_shapes``: each unit's weight in the bodies' fit (0 for a
+        unit without a whole horizon; see ``fit_entry``).
 
     Notes
     -----
@@ -489,7 +514,7 @@ class VehiclePreview:
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
                  reports: str = "position", rate_mean: int = 0,
                  body_shapes: np.ndarray | None = None, felt_mean: int = 0,
-                 learn: bool = True) -> None:
+                 learn: bool = True, fit_entry: int = 1) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -519,6 +544,11 @@ class VehiclePreview:
             raise ValueError("felt_mean needs the car bodies' shapes (body_shapes)")
         self.felt_mean = int(felt_mean)
         self.learn = bool(learn)
+        if fit_entry < 1:
+            raise ValueError(f"fit_entry must be >= 1 sample, got {fit_entry!r}")
+        self.fit_entry = int(fit_entry)
+        self._whole_for: np.ndarray | None = None
+        self.fit_weights = np.zeros(0)
         self._felt_means: np.ndarray | None = None
         self._gap_offset: np.ndarray | None = None
 
@@ -531,6 +561,7 @@ class VehiclePreview:
         self._mean = None
         self._felt_means = None
         self._gap_offset = None
+        self._whole_for = None
 
     def _own_profiles(self, n: int) -> ProfileStore:
         """One profile per unit, over a span, the horizon's reach and 20 m of unit spacing."""
@@ -636,7 +667,11 @@ class VehiclePreview:
         P = stage_parameters(d_nodes, self.node_times)
         if self.body is None:
             return P
-        local = self.body.local(d_nodes, self.known_nodes)
+        if self._whole_for is None or self._whole_for.shape != whole.shape:
+            self._whole_for = np.zeros(whole.shape, dtype=int)
+        self._whole_for = np.where(whole, self._whole_for + 1, 0)  # samples in a row
+        self.fit_weights = np.minimum(self._whole_for / self.fit_entry, 1.0)
+        local = self.body.local(d_nodes, self.known_nodes, self.fit_weights)
         P = np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
         if not self.felt_mean:
             return P

@@ -225,7 +225,7 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
                               body_shapes=body_shapes if pv.vehicle_body == "shared" else None,
                               felt_mean=pv.vehicle_felt_mean if pv.vehicle_body == "shared"
                               and pv.vehicle_gap_reference == "local" else 0,
-                              learn=pv.vehicle_learn)
+                              learn=pv.vehicle_learn, fit_entry=pv.vehicle_fit_entry)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
