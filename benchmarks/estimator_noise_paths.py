@@ -75,8 +75,7 @@ def noise_paths(params: ParameterSet, model, f: np.ndarray) -> dict:  # noqa: AN
     F = IKH @ A
     z = np.exp(2j * np.pi * f * aug.delta)
     sensors = dict(zip(aug.measured, params.sensors.by_signal(), strict=False))
-    std = {name: float(np.hypot(sn.noise_std, sn.resolution / np.sqrt(12.0)))
-           for name, sn in sensors.items()}
+    std = {name: float(np.sqrt(sn.reading_variance)) for name, sn in sensors.items()}
     k_in = len(aug.inputs)
     out = {}
     for j, name in enumerate(aug.measured):

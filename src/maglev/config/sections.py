@@ -322,6 +322,12 @@ class _SensorParams(Section):
                              "no low-pass (a bandwidth far above the sampling rate) [Hz]")
     delay_samples: int = Field(0, ge=0, le=100, description="transport delay in whole samples [-]")
 
+    @property
+    def reading_variance(self) -> float:
+        """Variance of a reading about its signal: the noise's and the quantisation's
+        (``resolution^2 / 12``) [unit^2]."""
+        return self.noise_std**2 + self.resolution**2 / 12.0
+
 
 class GapSensorParams(_SensorParams):
     """Gap sensor on the magnet (inductive, as on the Transrapid), reading the air gap s."""

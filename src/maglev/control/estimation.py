@@ -563,7 +563,6 @@ class KalmanEstimator:
         self.rate_in_horizon = bool(rate_in_horizon)
         self.measured_labels = MEASURED_KEYS[: aug.m]
         self._i_in = [aug.measured.index(n) for n in aug.inputs]
-        self._n_in = len(aug.inputs)
         self.estimate_labels = aug.labels
         self._applied = AppliedVoltage(delay_samples)
         self._nx = model.nx
@@ -583,7 +582,7 @@ class KalmanEstimator:
         if self.integral is not None:
             self.integral.reset()
         self._U_prev: float | None = None
-        self._a_prev = np.zeros(self._n_in)
+        self._a_prev = np.zeros(len(self._i_in))
         self._offsets[:] = 0.0
         self._gw[:] = 0.0
 

@@ -71,9 +71,7 @@ def filter_tuning(params: ParameterSet, single_mass: bool) -> FilterTuning:
     e, sensors, delta = params.estimation, params.sensors, params.controller.delta
 
     def input_psd(motion: str, sensor) -> float | None:  # noqa: ANN001
-        if motion != "accelerometer":
-            return None
-        return (sensor.noise_std**2 + sensor.resolution**2 / 12.0) * delta
+        return sensor.reading_variance * delta if motion == "accelerometer" else None
 
     return FilterTuning(
         guideway_accel_psd=e.guideway_accel_psd, guideway_frequency=e.guideway_frequency,
@@ -100,7 +98,7 @@ def kalman_estimator(model: ControlModel, params: ParameterSet) -> KalmanEstimat
     aug = AugmentedModel(model, filter_tuning(params, "dz2" not in model.x_labels),
                          params.controller.delta)
     sensors = params.sensors.by_signal()[: aug.m]
-    R = np.array([sn.noise_std**2 + sn.resolution**2 / 12.0 for sn in sensors])
+    R = np.array([sn.reading_variance for sn in sensors])
     model_std = {"z1ddot": params.estimation.acceleration_model_std,
                  "z2ddot": params.estimation.body_acceleration_model_std}
     for i, name in enumerate(aug.measured):
