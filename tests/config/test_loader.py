@@ -250,3 +250,31 @@ def test_random_text_gives_valid_set_or_clean_error(tmp_path, text):
         load_params(path)
     except ParameterError as exc:
         assert str(path) in str(exc)
+
+
+def test_every_file_key_is_taken_from_the_parameter_files_folder(tmp_path, monkeypatch):
+    """A relative path of a key that names a file (the magnet table, the ride map) is relative
+    to the folder of the parameter file, not to the working directory; an absolute one stays."""
+    from maglev.config import FILE_KEYS
+
+    folder = tmp_path / "vehicle"
+    folder.mkdir()
+    (folder / "p.toml").write_text('[preview]\nvehicle_map_ride = "rides/first.nc"\n'
+                                   '[magnet]\ntable_file = "/abs/mine.npz"\n')
+    monkeypatch.chdir(tmp_path)
+    p = load_params("vehicle/p.toml")
+    assert p.preview.vehicle_map_ride == str(folder / "rides" / "first.nc")
+    assert p.magnet.table_file == "/abs/mine.npz"
+    assert ("preview", "vehicle_map_ride") in FILE_KEYS and ("magnet", "table_file") in FILE_KEYS
+    assert load_params().preview.vehicle_map_ride == ""  # shipped: no map
+
+
+def test_the_sensor_noise_has_its_own_seed_only_when_asked(tmp_path):
+    p = load_params()
+    assert p.scenario.sensor_seed is None and p.scenario.noise_seed == p.scenario.seed
+    (tmp_path / "s.toml").write_text("[scenario]\nseed = 3\nsensor_seed = 9\n")
+    q = load_params(tmp_path / "s.toml")
+    assert (q.scenario.seed, q.scenario.noise_seed) == (3, 9)
+    (tmp_path / "bad.toml").write_text("[scenario]\nsensor_seed = -1\n")
+    with pytest.raises(ParameterError, match="scenario.sensor_seed"):
+        load_params(tmp_path / "bad.toml")

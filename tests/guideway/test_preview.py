@@ -11,6 +11,7 @@ from maglev.guideway.preview import (
     GuidewayMap,
     MapPreview,
     ProfileStore,
+    RideMap,
     SharedBody,
     VehiclePreview,
     advance,
@@ -591,3 +592,89 @@ def test_a_rate_store_can_take_off_the_estimates_slowly_wandering_mean():
     np.testing.assert_allclose(P[7, :, 0], P0[7, :, 0], rtol=0, atol=1e-5)
     with pytest.raises(ValueError, match="rate_mean"):
         VehiclePreview(TAU, V, reports="rate", rate_mean=-1)
+
+
+def _record(x_start, n_samples, profile, rate):
+    """Every unit's rate record (n_samples, n) [m/s] riding at V from ``x_start`` (n,) over
+    ``profile`` plus 1e-5 m times its index (each unit its own guideway: its rate is the same)."""
+    X = x_start[None, :] + V * DELTA * np.arange(n_samples)[:, None]
+    return X, rate(X)
+
+
+def test_a_ride_map_reads_each_units_own_record_at_its_track_positions():
+    """Unit u's record of an earlier ride, taken at X_u(t) = x_u + V t, read back at any track
+    position it passed: linear between samples 0.167 m apart ((k h)^2 / 8 of the 3 m wave's
+    0.1 mm / (3 m / (2 pi V)) rate, 1.4 mm/s times 0.04 = 60 um/s), not known outside the
+    record; a misalignment reads it that far ahead."""
+    x_start = 100.0 - 1.548 * np.arange(4)
+    scale = 1.0 + np.arange(4)  # each unit's own record: the rates differ by this factor
+    _, rates = _record(x_start, 2000, _sine, lambda X: _sine_rate(X) * scale)
+    ride = RideMap(x_start, rates, DELTA, V)
+    pos = x_start[[2, 0], None] + 30.0 + V * TAU[None, :]
+    got, known = ride.lookup(np.array([2, 0]), pos)
+    assert known.all()
+    np.testing.assert_allclose(got, _sine_rate(pos) * scale[[2, 0], None], rtol=0, atol=6e-5)
+    _, known = ride.lookup(np.array([1, 1]), x_start[[1, 1], None] + np.array([[-0.1], [400.0]]))
+    assert not known.any()  # before the record's start, after its end
+    shifted = RideMap(x_start, rates, DELTA, V, misalignment=0.5)
+    got, _ = shifted.lookup(np.array([2, 0]), pos)
+    np.testing.assert_allclose(got, _sine_rate(pos + 0.5) * scale[[2, 0], None], rtol=0,
+                               atol=6e-5)
+
+
+def test_the_ride_maps_smoothing_has_no_lag_and_takes_off_a_wandering_mean():
+    """A map is made after the ride, so it smooths without a lag: the centred mean over 21
+    samples (3.5 m) keeps the 24.768 m wave's phase (its gain that of a 21-sample mean of a
+    sine, 0.967), and the slow mean over 1001 samples taken twice takes off a rate offset of
+    2 mm/s, which the girder wave's rate, with no mean, survives: each 1 s mean passes
+    |sinc(6.73 Hz x 1 s)| = 3 % of it, the two in a row 0.1 % (0.2 % allowed)."""
+    x_start = np.array([0.0])
+    wave = lambda X: 1e-3 * np.cos(2 * np.pi * X / 24.768) * 2 * np.pi * V / 24.768  # noqa: E731
+    _, rates = _record(x_start, 12000, None, lambda X: wave(X) + 2e-3)
+    ride = RideMap(x_start, rates, DELTA, V, smoothing=20, slow_mean=1000)
+    pos = np.linspace(800.0, 1200.0, 801)[None, :]
+    got, known = ride.lookup(np.array([0]), pos)
+    assert known.all()
+    theta = 2 * np.pi * V * DELTA / 24.768  # the wave's phase per sample
+    gain = np.sin(21 * theta / 2) / (21 * np.sin(theta / 2))  # a centred mean: no phase
+    amplitude = np.abs(wave(pos[0])).max()
+    np.testing.assert_allclose(got[0], gain * wave(pos[0]), rtol=0, atol=2e-3 * amplitude)
+    raw = RideMap(x_start, rates, DELTA, V, smoothing=20)
+    assert np.abs(raw.lookup(np.array([0]), pos)[0] - gain * wave(pos)).min() > 1.9e-3
+    with pytest.raises(ValueError, match="shape"):
+        RideMap(x_start, rates[:, :0], DELTA, V)
+
+
+def test_the_front_units_read_the_ride_map_and_enter_the_bodies_fit_at_once():
+    """With a ride map the ``map_units`` front-most units know their whole horizon from the
+    first sample (none ahead of them ever could); their horizons integrate the map's rates, and
+    they enter the shared bodies' fit. The units behind still read the units ahead (their plain
+    horizon is the one without a map). Without a map, or with map_units = 0, nothing changes."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    _, rates = _record(x_units - 10.0, 3000, None, _sine_rate)  # the ride began 10 m back
+    ride = RideMap(x_units - 10.0, rates, DELTA, V)
+    kw = dict(reports="rate", one_source=True, body_shapes=shapes)
+    mapped = VehiclePreview(TAU, V, ride_map=ride, map_units=6, **kw)
+    plain = VehiclePreview(TAU, V, **kw)
+    unused = VehiclePreview(TAU, V, ride_map=ride, map_units=0, **kw)
+    for k in range(200):
+        X = x_units + V * DELTA * k
+        P = mapped.step(X, _sine(X), reported=_sine_rate(X))
+        P0 = plain.step(X, _sine(X), reported=_sine_rate(X))
+        P00 = unused.step(X, _sine(X), reported=_sine_rate(X))
+        if k == 0:
+            np.testing.assert_array_equal(mapped.known_nodes, np.where(np.arange(16) < 6, 51, 0))
+            np.testing.assert_array_equal(mapped.map_readers(X), np.arange(16) < 6)
+    np.testing.assert_array_equal(P00, P0)
+    front = np.arange(16) < 6
+    truth = _sine(X[front, None] + V * TAU) - _sine(X[front, None])
+    assert np.abs(truth).max() > 1e-4
+    np.testing.assert_allclose(P[front, :, 0] - P[front, :1, 0], truth, rtol=0, atol=1e-5)
+    behind = mapped.known_nodes == 51
+    assert behind.all() and (plain.known_nodes[front] == 0).all()
+    np.testing.assert_array_equal(P[~front, :, :2], P0[~front, :, :2])
+    assert np.abs(P[front, :, 2]).max() > 1e-6  # the front units have a local part now
+    with pytest.raises(ValueError, match="positions"):
+        VehiclePreview(TAU, V, reports="rate", ride_map=RideMap(x_units, rates, DELTA, V,
+                                                                rates=False))

@@ -217,3 +217,91 @@ def test_with_the_ekf_the_vehicle_preview_learns_the_units_estimates(private_cac
     np.testing.assert_allclose(np.array(spy.guideway), rec.unit["est_d_gw"][:rec.n], rtol=1e-6,
                                atol=1e-12)
     assert np.abs(told - true).max() > margin
+
+
+@pytest.fixture(scope="module")
+def earlier_ride(tmp_path_factory, private_cache):
+    """An 80 ms ride of the 48-unit vehicle without preview, on its own sensor noise (seed 2):
+    the earlier ride a ride map is made of."""
+    params = with_overrides(PARAMS, {"scenario.duration": 0.08, "scenario.sensor_seed": 2})
+    r = run("multibody", "C2M-RTI", params, out_dir=tmp_path_factory.mktemp("earlier"),
+            n_workers=0)
+    assert r.complete
+    return r.path
+
+
+def _map_params(path, **more):
+    return with_overrides(PARAMS, {"controller.preview": "vehicle",
+                                   "preview.vehicle_map_ride": str(path),
+                                   "preview.vehicle_map_units": 6, **more})
+
+
+@pytest.mark.acados
+def test_the_front_units_ride_on_the_map_of_an_earlier_ride(earlier_ride):
+    """The six front-most units know their whole horizon from the first sample, read from the
+    earlier ride's record of their own filters' rate estimates (80 ms of it: this ride's 20 ms
+    and the 50 ms horizon); after 20 ms no unit behind them knows any of it yet (the units
+    ahead have passed 3.3 m of the 8.3 m it needs)."""
+    from maglev.sim.multibody.control import controller_bank
+    from maglev.studies.run import build_multibody_plant, preview_source, ride_map
+    from maglev.studies.study import STUDIES
+    from maglev.vehicle.multibody.layout import body_shapes
+
+    params = _map_params(earlier_ride)
+    plant = build_multibody_plant(params, "multibody")
+    lay = plant.vehicle.layout
+    front_map = ride_map(params, lay.x_magnet)
+    bank = controller_bank(params, ["C2M-RTI"] * plant.n_units, STUDIES["multibody"].weights,
+                           n_workers=0)
+    preview = preview_source(params, bank.node_times, profile=None, flexible=True,
+                             n_units=plant.n_units, extent=float(np.ptp(lay.x_magnet)),
+                             body_shapes=body_shapes(lay, params.multibody.coupling),
+                             ride_map=front_map)
+    assert preview.ride_map is front_map and preview.map_units == 6
+    rec, outcome, _ = run_multibody_loop(plant, bank, 0.02, preview=preview)
+    bank.close()
+    assert outcome.complete
+    front = preview.map_readers(plant.track_positions(0.0))
+    assert front.sum() == 6 and front[:6].all()  # unit 0 rides in front
+    np.testing.assert_array_equal(preview.known_nodes, np.where(front, TAU.size, 0))
+    gap = rec.unit["gap"][:rec.n]
+    assert np.all((gap > 0.005) & (gap < 0.015))
+
+
+@pytest.mark.acados
+@pytest.mark.parametrize(("change", "message"), [
+    ({"scenario.sensor_seed": 2}, "same sensor noise"),
+    ({"scenario.seed": 5}, "another line"),
+    ({"guideway.bending_amplitude": 2e-3}, r"another line \(\[guideway\] bending_amplitude"),
+    ({"scenario.speed": 100.0}, "m/s"),
+])
+def test_a_ride_map_of_another_ride_fails_naming_the_file_and_the_key(earlier_ride, change,
+                                                                      message):
+    from maglev.config import ParameterError
+    from maglev.studies.run import build_multibody_plant, ride_map
+
+    params = _map_params(earlier_ride, **change)
+    x = build_multibody_plant(params, "multibody").vehicle.layout.x_magnet
+    with pytest.raises(ParameterError, match=message) as info:
+        ride_map(params, x)
+    assert str(info.value).startswith(f"{earlier_ride}: [preview] vehicle_map_ride: ")
+
+
+def test_a_missing_or_foreign_ride_map_fails_before_anything_is_built(tmp_path):
+    import xarray as xr
+
+    from maglev.config import ParameterError
+    from maglev.studies.run import ride_map
+
+    x = np.zeros(48)
+    with pytest.raises(ParameterError, match="no such file"):
+        ride_map(_map_params(tmp_path / "none.nc"), x)
+    (tmp_path / "text.nc").write_text("not a results file")
+    with pytest.raises(ParameterError, match="cannot read it as a results file"):
+        ride_map(_map_params(tmp_path / "text.nc"), x)
+    xr.Dataset({"gap": (("time",), np.zeros(3))}, attrs={"scenario": "two-mass"}).to_netcdf(
+        tmp_path / "two.nc", engine="h5netcdf")
+    with pytest.raises(ParameterError, match="multibody study is needed"):
+        ride_map(_map_params(tmp_path / "two.nc"), x)
+    assert ride_map(with_overrides(_map_params(tmp_path / "two.nc"),
+                                   {"controller.preview": "none"}), x) is None

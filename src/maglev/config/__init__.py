@@ -3,6 +3,7 @@
 from maglev.config.errors import ParameterError
 from maglev.config.overrides import with_overrides
 from maglev.config.parameter_set import (
+    FILE_KEYS,
     ParameterSet,
     load_params,
     load_params_with_provenance,
@@ -21,6 +22,7 @@ from maglev.config.sections import (
 )
 
 __all__ = [
+    "FILE_KEYS",
     "ControllerParams",
     "GuidewayParams",
     "MagnetParams",

@@ -3,7 +3,8 @@
 ``load_params(path)`` is the only way parameter files enter the program. It rejects unknown keys,
 wrong types, NaN/inf, out-of-range values and unit tags other than the key's SI unit with a
 ``ParameterError`` whose message names the file, the dotted key and the allowed range. A relative
-``magnet.table_file`` is taken relative to the folder of the parameter file that names it.
+``magnet.table_file`` and ``preview.vehicle_map_ride`` are taken relative to the folder of the
+parameter file that names them.
 """
 
 from __future__ import annotations
@@ -232,23 +233,29 @@ def load_params_with_provenance(path: str | Path | None = None) -> tuple[Paramet
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{source}: not valid TOML ({exc})") from None
     if path is not None:
-        _resolve_table_file(raw, Path(path).absolute().parent)
+        _resolve_file_keys(raw, Path(path).absolute().parent)
     return params_from_dict(raw, source)
 
 
-def _resolve_table_file(raw: dict[str, Any], base: Path) -> None:
-    """Make a relative ``magnet.table_file`` relative to the folder of the file that names it."""
-    magnet = raw.get("magnet")
-    if not isinstance(magnet, dict) or "table_file" not in magnet:
-        return
-    entry = magnet["table_file"]
-    holder, key = (entry, "value") if isinstance(entry, dict) and "value" in entry \
-        else (magnet, "table_file")
-    value = holder[key]
-    if isinstance(value, str) and value and not Path(value).expanduser().is_absolute():
-        holder[key] = str(base / value)
-    elif isinstance(value, str) and value:
-        holder[key] = str(Path(value).expanduser())
+FILE_KEYS = (("magnet", "table_file"), ("preview", "vehicle_map_ride"))
+"""The (section, key) pairs that name a file: a relative path in a parameter file is taken from
+that file's folder."""
+
+
+def _resolve_file_keys(raw: dict[str, Any], base: Path) -> None:
+    """Make every relative path of ``FILE_KEYS`` relative to the folder of the file naming it."""
+    for section, name in FILE_KEYS:
+        table = raw.get(section)
+        if not isinstance(table, dict) or name not in table:
+            continue
+        entry = table[name]
+        holder, key = (entry, "value") if isinstance(entry, dict) and "value" in entry \
+            else (table, name)
+        value = holder[key]
+        if isinstance(value, str) and value and not Path(value).expanduser().is_absolute():
+            holder[key] = str(base / value)
+        elif isinstance(value, str) and value:
+            holder[key] = str(Path(value).expanduser())
 
 
 def load_params(path: str | Path | None = None) -> ParameterSet:

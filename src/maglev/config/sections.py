@@ -278,6 +278,14 @@ class PreviewParams(Section):
         "(true) or nothing (false: every horizon holds the guideway constant, the paper's "
         "assumption, and only the gap offsets of vehicle_felt_mean act: the units coordinated "
         "without a preview)")
+    vehicle_map_ride: str = Field(
+        "", description="vehicle preview: a results file of an earlier ride of the same vehicle "
+        "at the same speed on the same line (``maglev reproduce multibody``), whose filters' "
+        "guideway estimates the vehicle_map_units front-most units read as their horizon (a "
+        "relative path is taken from the parameter file's folder; empty: none)")
+    vehicle_map_units: int = Field(
+        10, ge=0, le=10000, description="vehicle preview with vehicle_map_ride: how many of the "
+        "front-most units read their horizon from it instead of from the units ahead [-]")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "
@@ -292,12 +300,21 @@ class ScenarioParams(Section):
     plant_dt: float = Field(1e-4, gt=0.0, le=1e-3, description="plant integrator step [s]")
     seed: int = Field(1, ge=0, le=2**32 - 1, description="seed of the stochastic guideway profile "
                       "and (through a separate stream) of the sensor noise [-]")
+    sensor_seed: int | None = Field(
+        None, ge=0, le=2**32 - 1, description="seed of the sensor noise alone (through the same "
+        "separate stream), so that two rides of one line draw different noise; default the "
+        "scenario seed [-]")
     computation_delay: bool = Field(False, description="apply each input one sample late")
     load_factor: float = Field(
         1.0, ge=0.3, le=3.0,
         description="the plant's car-body mass m2 times this factor, its suspension stiffness and "
         "damping with it (f0, zeta kept: air springs with level control); the controllers keep "
         "the nominal vehicle [-]")
+
+    @property
+    def noise_seed(self) -> int:
+        """The seed of the sensor noise: ``sensor_seed``, else ``seed``."""
+        return self.seed if self.sensor_seed is None else self.sensor_seed
 
     @model_validator(mode="before")
     @classmethod

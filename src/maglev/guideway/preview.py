@@ -20,7 +20,10 @@ parameters of one unit's OCP:
   horizon integrates them, ``integrated_horizon``);
 * ``GuidewayMap`` and ``MapPreview``: a stored map of the rigid profile with a stated error
   (``[preview]`` of the parameter file: offset, noise, misalignment in position) and the horizon
-  read from it.
+  read from it;
+* ``RideMap``: what every unit of a vehicle met on an earlier ride of the line, as a function of
+  track position: the horizon of the front units, which have no unit ahead (``VehiclePreview``
+  with ``ride_map``).
 
 Both previews anchor the horizon at the unit's own estimate ``d_est`` (what the loop or the
 estimator gives as d_gw at the magnet): ``d_k = d_est + (g(X + v tau_k) - g(X))`` with g the
@@ -41,7 +44,7 @@ import numpy as np
 from maglev.config.sections import PreviewParams
 from maglev.guideway.profile import GuidewayProfile
 
-__all__ = ["GuidewayMap", "MapPreview", "ProfileStore", "SharedBody", "VehiclePreview",
+__all__ = ["GuidewayMap", "MapPreview", "ProfileStore", "RideMap", "SharedBody", "VehiclePreview",
            "advance", "anchored_horizon", "guideway_map", "integrated_horizon", "stage_parameters"]
 
 
@@ -280,6 +283,107 @@ def integrated_horizon(d_est: np.ndarray, rates: np.ndarray, known: np.ndarray,
                                            axis=1)
 
 
+def _centred_mean(a: np.ndarray, n: int) -> np.ndarray:
+    """The mean of ``a`` (T, ...) over the 2 (n // 2) + 1 samples centred on each sample (along
+    axis 0; the end samples repeated beyond the ends): a low-pass without a lag."""
+    from scipy.ndimage import uniform_filter1d
+
+    return uniform_filter1d(a, 2 * (n // 2) + 1, axis=0, mode="nearest") if n > 1 else a
+
+
+class RideMap:
+    """What every unit met on an earlier ride of the line, as a function of track position.
+
+    The front units of a vehicle have no unit ahead: the vehicle preview cannot give them their
+    horizon. An earlier ride of the same vehicle at the same speed on the same line can: on
+    flexible girders each unit meets the deflection of a girder loaded by the vehicle ahead of
+    it, which repeats ride after ride, and the irregularity is the line's. Each unit reads its
+    own record (unit i of the earlier ride for unit i now), at the track positions of its
+    horizon's nodes.
+
+    The record is smoothed without a lag, as a map made after the ride can be: a centred mean
+    over ``smoothing`` samples (the vehicle preview's reports average as many, but lag behind),
+    and for rates less a slowly wandering mean (the centred mean over ``slow_mean`` samples
+    taken twice, in the role of the store's running mean, ``VehiclePreview`` ``rate_mean``).
+
+    Parameters
+    ----------
+    x_start : numpy.ndarray, shape (n,)
+        Track position of each unit's magnet at the record's first sample [m].
+    values : numpy.ndarray, shape (T, n)
+        Each unit's record per sample: its estimate of the guideway's rate [m/s] (or, with
+        ``rates=False``, of the guideway [m]); a non-finite value is not known.
+    dt : float
+        Sample period of the record [s].
+    speed : float
+        Speed of the recorded ride [m/s] (> 0).
+    smoothing : int
+        Samples of the centred mean (1: none).
+    slow_mean : int
+        Samples of the slow mean taken off the rates (0: none; ignored for positions).
+    rates : bool
+        ``values`` are rates (the default) or positions.
+    misalignment : float
+        The vehicle's position error against the map [m]: it is read this far ahead of the true
+        position (``[preview] map_misalignment``).
+    """
+
+    def __init__(self, x_start: np.ndarray, values: np.ndarray, dt: float, speed: float, *,
+                 smoothing: int = 1, slow_mean: int = 0, rates: bool = True,
+                 misalignment: float = 0.0) -> None:
+        v = np.asarray(values, dtype=float)
+        self.x_start = np.asarray(x_start, dtype=float).ravel()
+        if v.ndim != 2 or v.shape[1] != self.x_start.size or v.shape[0] < 2:
+            raise ValueError(f"values need shape (T >= 2, {self.x_start.size}), got {v.shape}")
+        if not (dt > 0.0 and speed > 0.0):
+            raise ValueError(f"dt and speed must be > 0, got {dt!r}, {speed!r}")
+        if smoothing < 1 or slow_mean < 0:
+            raise ValueError(f"smoothing must be >= 1, slow_mean >= 0, got {smoothing}, {slow_mean}")
+        self.known = np.isfinite(v)
+        v = np.where(self.known, v, 0.0)
+        v = _centred_mean(v, smoothing)
+        if rates and slow_mean > 0:
+            v = v - _centred_mean(_centred_mean(v, slow_mean), slow_mean)
+        self.values = v
+        self.step = float(speed) * float(dt)  # track distance per sample [m]
+        self.rates = bool(rates)
+        self.misalignment = float(misalignment)
+
+    @property
+    def n_units(self) -> int:
+        """Units recorded."""
+        return self.x_start.size
+
+    def lookup(self, units: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The record of ``units`` at track positions ``X``, linear between samples.
+
+        Parameters
+        ----------
+        units : numpy.ndarray of int, shape (k,)
+            Which unit's record each row reads.
+        X : numpy.ndarray, shape (k, m)
+            Track positions [m].
+
+        Returns
+        -------
+        values : numpy.ndarray, shape (k, m)
+            The record there [m/s or m] (0 where not known).
+        known : numpy.ndarray of bool, shape (k, m)
+            Where the record covers the position (both neighbouring samples known).
+        """
+        units = np.asarray(units, dtype=int).ravel()
+        X = np.asarray(X, dtype=float).reshape(units.size, -1)
+        f = (X + self.misalignment - self.x_start[units, None]) / self.step
+        T = self.values.shape[0]
+        inside = (f >= 0.0) & (f <= T - 1)
+        j = np.clip(np.floor(f).astype(np.int64), 0, T - 2)
+        w = np.clip(f - j, 0.0, 1.0)
+        u = np.broadcast_to(units[:, None], j.shape)
+        known = inside & self.known[j, u] & self.known[j + 1, u]
+        val = (1.0 - w) * self.values[j, u] + w * self.values[j + 1, u]
+        return np.where(known, val, 0.0), known
+
+
 class ProfileStore:
     """The guideway as a function of track position, as the units passing it reported it.
 
@@ -480,6 +584,14 @@ class VehiclePreview:
         (``SharedBody.local``). 1: at once. At the start of a ride groups of units enter
         together, and at once each got its whole local part in one sample (up to 0.9 mm over the
         horizon) and the others' fit changed with it: six units reached the voltage bound.
+    ride_map : RideMap, optional
+        What the units met on an earlier ride of the line: the ``map_units`` front-most units
+        read their horizon from it (each its own record) instead of from the units ahead. The
+        front units have none ahead, and the next few read units that met a girder less loaded
+        by the vehicle than they will; without their horizon the front units stay out of the
+        shared bodies' fit, which then holds most of the guideway of the units behind them.
+    map_units : int
+        With ``ride_map``: how many of the front-most units read it (0: none).
 
     Attributes
     ----------
@@ -514,7 +626,8 @@ class VehiclePreview:
                  span: float | None = None, one_source: bool = False, smoothing: int = 1,
                  reports: str = "position", rate_mean: int = 0,
                  body_shapes: np.ndarray | None = None, felt_mean: int = 0,
-                 learn: bool = True, fit_entry: int = 1) -> None:
+                 learn: bool = True, fit_entry: int = 1, ride_map: RideMap | None = None,
+                 map_units: int = 0) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -547,6 +660,13 @@ class VehiclePreview:
         if fit_entry < 1:
             raise ValueError(f"fit_entry must be >= 1 sample, got {fit_entry!r}")
         self.fit_entry = int(fit_entry)
+        if map_units < 0:
+            raise ValueError(f"map_units must be >= 0, got {map_units!r}")
+        if ride_map is not None and ride_map.rates != (reports == "rate"):
+            raise ValueError(f"the ride map holds {'rates' if ride_map.rates else 'positions'}, "
+                             f"the units report {reports}s")
+        self.ride_map = ride_map
+        self.map_units = int(map_units) if ride_map is not None else 0
         self._whole_for: np.ndarray | None = None
         self.fit_weights = np.zeros(0)
         self._felt_means: np.ndarray | None = None
@@ -624,8 +744,27 @@ class VehiclePreview:
         d = (1.0 - w) * fixed[..., 0] + w * fixed[..., 1]
         return np.where(ok, d, np.nan), ok
 
+    def map_readers(self, X: np.ndarray) -> np.ndarray:
+        """Which units read the ride map (bool, shape (n,)): the ``map_units`` front-most by
+        track position ``X`` (n,) [m]."""
+        X = np.asarray(X, dtype=float).ravel()
+        ahead = (X[None, :] > X[:, None]).sum(axis=1)
+        return ahead < self.map_units
+
+    def _from_map(self, X: np.ndarray, pos: np.ndarray, stored: np.ndarray, known: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        """``stored`` and ``known`` (n, N + 1) with the map readers' rows read from the ride map
+        at the node positions ``pos`` (n, N + 1) [m]."""
+        readers = self.map_readers(X)
+        if self.ride_map.n_units != X.size:
+            raise ValueError(f"the ride map has {self.ride_map.n_units} units, the vehicle {X.size}")
+        stored, known = np.array(stored, dtype=float), np.array(known, dtype=bool)
+        stored[readers], known[readers] = self.ride_map.lookup(np.flatnonzero(readers), pos[readers])
+        return stored, known
+
     def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
-        """Each unit's stage parameters from what the units reported up to the last sample.
+        """Each unit's stage parameters from what the units reported up to the last sample (the
+        map readers' from the ride map).
 
         Parameters
         ----------
@@ -655,6 +794,8 @@ class VehiclePreview:
             stored, known = self.store.lookup(pos)
             if self.span is not None:
                 stored = self._corrected_where_whole(stored, known, *self._span_corrected(pos))
+        if self.map_units:
+            stored, known = self._from_map(X, pos, stored, known)
         self.known_nodes = np.cumprod(known, axis=1).sum(axis=1)
         if self.body is not None:  # with a shared body a unit previews all its horizon or nothing
             whole = self.known_nodes >= self.node_times.size

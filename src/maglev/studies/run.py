@@ -19,10 +19,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import xarray as xr
 
 from maglev._util.atomic import AtomicWriteError
 from maglev.config import (
+    ParameterError,
     ParameterSet,
     SensorsParams,
     load_params,
@@ -167,9 +169,103 @@ def check_preview(params: ParameterSet, *, flexible: bool, n_units: int) -> None
                          "flexible girders deflecting under the vehicle: use 'vehicle'")
 
 
+def ride_map(params: ParameterSet, x_units: np.ndarray):  # noqa: ANN201
+    """The ride map of ``[preview] vehicle_map_ride`` for a vehicle preview, None without one.
+
+    The file is a results file of an earlier ride (``maglev reproduce multibody``) of the same
+    vehicle at the same speed on the same line: the same number of units at the same places
+    (``unit_x``), the same speed, seed and ``[guideway]`` section. The map holds what its units'
+    filters estimated (``est_d_gw_dot``, or ``est_d_gw`` with ``vehicle_reports =
+    "position"``; the true ``d_gw`` where the ride measured perfectly), smoothed as
+    ``guideway.preview.RideMap`` says over ``vehicle_smoothing`` and ``vehicle_rate_mean``
+    samples, read ``map_misalignment`` ahead. Its error is that of the earlier ride's
+    estimates; ``map_noise_std`` and ``map_offset`` are for the map of a rigid profile.
+
+    Parameters
+    ----------
+    params : ParameterSet
+        ``controller.preview``, ``[preview]``, ``scenario.speed`` and ``seed``, ``[guideway]``.
+    x_units : numpy.ndarray, shape (n,)
+        The magnets' positions in the vehicle [m] (``layout.x_magnet``).
+
+    Returns
+    -------
+    guideway.preview.RideMap or None
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and the key, when the file cannot be read or is not a ride of this
+        vehicle on this line.
+    """
+    from maglev.guideway.preview import RideMap
+
+    pv = params.preview
+    if params.controller.preview != "vehicle" or not pv.vehicle_map_ride:
+        return None
+    where = f"{pv.vehicle_map_ride}: [preview] vehicle_map_ride"
+    if not Path(pv.vehicle_map_ride).is_file():
+        raise ParameterError(f"{where}: no such file")
+    x_units = np.asarray(x_units, dtype=float).ravel()
+    rates = pv.vehicle_reports == "rate"
+    try:
+        with xr.open_dataset(pv.vehicle_map_ride, engine="h5netcdf") as ds:
+            a = ds.attrs
+            problem = _map_ride_problem(ds, params, x_units)
+            if problem:
+                raise ParameterError(f"{where}: {problem}")
+            t = ds["time"].values.astype(float)
+            est = ds["est_d_gw_dot" if rates else "est_d_gw"].values.astype(float)
+            if not np.isfinite(est).any():  # a ride on perfect measurement: the truth
+                d = ds["d_gw"].values.astype(float)
+                est = np.gradient(d, t, axis=0) if rates else d
+    except (OSError, ValueError, KeyError) as exc:
+        if isinstance(exc, ParameterError):
+            raise
+        raise ParameterError(f"{where}: cannot read it as a results file of the multibody study "
+                             f"({type(exc).__name__}: {exc})") from None
+    dt = float(np.median(np.diff(t)))
+    speed = float(a["speed_mps"])
+    return RideMap(x_units + speed * t[0], est, dt, speed, smoothing=pv.vehicle_smoothing,
+                   slow_mean=pv.vehicle_rate_mean, rates=rates,
+                   misalignment=pv.map_misalignment)
+
+
+def _map_ride_problem(ds: xr.Dataset, params: ParameterSet, x_units: np.ndarray) -> str:
+    """Why the results ``ds`` cannot be this vehicle's ride map ('' when it can)."""
+    import tomllib
+
+    a = ds.attrs
+    if a.get("scenario") != "multibody" or "unit" not in ds.sizes:
+        return f"a results file of the multibody study is needed, this is of {a.get('scenario')!r}"
+    if ds.sizes["unit"] != x_units.size or not np.allclose(ds["unit_x"].values, x_units,
+                                                           atol=1e-6):
+        return (f"the ride had {ds.sizes['unit']} units at other places in the vehicle, this one "
+                f"has {x_units.size}")
+    speed = params.scenario.speed
+    if not abs(float(a.get("speed_mps", np.nan)) - speed) <= 1e-4 * speed:
+        return f"the ride was at {a.get('speed_mps')} m/s, this one at {speed} m/s"
+    if int(a.get("seed", -1)) != params.scenario.seed:
+        return f"the ride was on another line (seed {a.get('seed')}, this one {params.scenario.seed})"
+    recorded = tomllib.loads(str(a.get("params_toml", "")))
+    theirs, ours = recorded.get("guideway", {}), params.guideway.model_dump(mode="json")
+    differ = sorted(k for k in ours if theirs.get(k) != ours[k])
+    if differ:
+        return f"the ride was on another line ([guideway] {', '.join(differ)} differ)"
+    sc = recorded.get("scenario", {})
+    noise_seed = sc.get("sensor_seed", sc.get("seed"))
+    if a.get("estimation_method") != "perfect" and noise_seed == params.scenario.noise_seed:
+        return (f"the ride drew the same sensor noise as this one (noise seed {noise_seed}), so "
+                "its estimation errors would foretell this ride's; an earlier ride's noise is its "
+                "own: give one of the two another scenario.sensor_seed")
+    if ds.sizes.get("time", 0) < 2:
+        return "the ride has fewer than two samples"
+    return ""
+
+
 def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile | None,  # noqa: ANN001
                    flexible: bool = False, n_units: int = 1, extent: float = 0.0,
-                   body_shapes=None):  # noqa: ANN001, ANN201
+                   body_shapes=None, ride_map=None):  # noqa: ANN001, ANN201
     """The guideway preview of ``params.controller.preview`` for units on the grid ``node_times``.
 
     Parameters
@@ -192,6 +288,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
         The car bodies' rigid-body shapes at the units (``vehicle.multibody.layout.body_shapes``);
         the vehicle preview passes the local part of the guideway with them when ``[preview]
         vehicle_body = "shared"``.
+    ride_map : guideway.preview.RideMap, optional
+        The front units' map (``ride_map``), for the vehicle preview.
 
     Returns
     -------
@@ -225,7 +323,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
                               body_shapes=body_shapes if pv.vehicle_body == "shared" else None,
                               felt_mean=pv.vehicle_felt_mean if pv.vehicle_body == "shared"
                               and pv.vehicle_gap_reference == "local" else 0,
-                              learn=pv.vehicle_learn, fit_entry=pv.vehicle_fit_entry)
+                              learn=pv.vehicle_learn, fit_entry=pv.vehicle_fit_entry,
+                              ride_map=ride_map, map_units=pv.vehicle_map_units)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
@@ -275,7 +374,7 @@ def _run_two_mass(study: Study, controller, params: ParameterSet,  # noqa: ANN00
                          params.controller.delta, plant_substeps(params))
     options = LoopOptions(duration=sc.duration, speed=sc.speed, s_nom=params.vehicle.s_nom,
                           I_nom=controller.spec.model.I_nom,
-                          computation_delay=sc.computation_delay, seed=sc.seed,
+                          computation_delay=sc.computation_delay, seed=sc.noise_seed,
                           guideway_rate_known=study.guideway_rate_known,
                           sensors=params.sensors if plant_sensors is None else plant_sensors)
     profile = guideway_profile(params)
@@ -323,6 +422,7 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
 
     plant = build_multibody_plant(params, study)
     check_preview(params, flexible=plant.flexible, n_units=plant.n_units)
+    front_map = ride_map(params, plant.vehicle.layout.x_magnet)  # read before the build
     bank = controller_bank(params, [name] * plant.n_units, study.weights, n_workers=n_workers)
     try:
         if on_ready is not None:
@@ -332,9 +432,10 @@ def _run_multibody(study: Study, name: str, params: ParameterSet, progress: Prog
         preview = preview_source(params, bank.node_times, profile=plant.profile,
                                  flexible=plant.flexible, n_units=plant.n_units,
                                  extent=float(x_mag.max() - x_mag.min()),
-                                 body_shapes=body_shapes(layout, params.multibody.coupling))
+                                 body_shapes=body_shapes(layout, params.multibody.coupling),
+                                 ride_map=front_map)
         sensors = (None if plant_sensors is None else  # None: the loop's, from the parameters
-                   Sensors(plant_sensors, plant.delta, plant.n_units, params.scenario.seed))
+                   Sensors(plant_sensors, plant.delta, plant.n_units, params.scenario.noise_seed))
         rec, outcome, timing = run_multibody_loop(plant, bank, params.scenario.duration,
                                                   progress=progress, throw=False, preview=preview,
                                                   sensors=sensors)

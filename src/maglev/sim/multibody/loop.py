@@ -2,9 +2,9 @@
 
 Per sample t_k: measure every unit (``MultibodyPlant.measure``) and read its sensors
 (``maglev.sim.sensors``: gap, magnet acceleration, current, deflection, body acceleration; from
-``plant.params.sensors``, seeded from ``scenario.seed``), give each controller only its own unit's
-signals (``unit_signals``), gather the 48 voltages, integrate the plant over the sample with them
-held. With a guideway preview (``maglev.guideway.preview.VehiclePreview``)
+``plant.params.sensors``, seeded from ``scenario.noise_seed``), give each controller only its own
+unit's signals (``unit_signals``), gather the 48 voltages, integrate the plant over the sample
+with them held. With a guideway preview (``maglev.guideway.preview.VehiclePreview``)
 every unit gets its horizon from what the units ahead reported up to the previous sample
 (``bank.step(t, meas, p, P)``, P of shape (n_units, N + 1, 2), or 4 columns with a shared car
 body's local part, 5 with its gap offsets), then reports at its track
@@ -171,7 +171,7 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         held over the horizon. Its time counts as "other".
     sensors : Sensors, optional
         The units' sensors; default from ``plant.params.sensors`` seeded with
-        ``plant.params.scenario.seed``.
+        ``plant.params.scenario.noise_seed``.
 
     Returns
     -------
@@ -189,7 +189,8 @@ def run_multibody_loop(plant: MultibodyPlant, bank, duration: float, *,  # noqa:
         preview.reset()
     P = None
     if sensors is None:
-        sensors = Sensors(plant.params.sensors, delta, plant.n_units, plant.params.scenario.seed)
+        sensors = Sensors(plant.params.sensors, delta, plant.n_units,
+                          plant.params.scenario.noise_seed)
     sensors.reset()
     timing = LoopTiming()
     i_st = {k: i for i, k in enumerate(STAT_LABELS)}

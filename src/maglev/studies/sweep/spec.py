@@ -58,7 +58,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from maglev.config import ParameterError, ParameterSet, load_params, params_to_toml, with_overrides
+from maglev.config import FILE_KEYS, ParameterError, ParameterSet, load_params, params_to_toml, with_overrides
 from maglev.studies.study import STUDIES, Study, get_study
 
 Value = bool | int | float | str | list[int | float]
@@ -311,10 +311,13 @@ def _designs(model: SpecModel) -> list[tuple[str, list[dict[str, Any]]]]:
     return designs
 
 
-def _resolve_table_file(values: dict[str, Any], base_dir: Path) -> None:
-    value = values.get("magnet.table_file")
-    if isinstance(value, str) and value and not Path(value).expanduser().is_absolute():
-        values["magnet.table_file"] = str(base_dir / value)
+def _resolve_file_keys(values: dict[str, Any], base_dir: Path) -> None:
+    """A relative path of a key that names a file (``FILE_KEYS``), from the spec's folder."""
+    for section, name in FILE_KEYS:
+        key = f"{section}.{name}"
+        value = values.get(key)
+        if isinstance(value, str) and value and not Path(value).expanduser().is_absolute():
+            values[key] = str(base_dir / value)
 
 
 def _point_id(study: str, base_toml: str, overrides: dict[str, Any]) -> str:
@@ -367,17 +370,17 @@ def spec_from_dict(raw: dict[str, Any], source: str = "<dict>", base_dir: Path |
     if model.duration is not None:
         fixed["scenario.duration"] = model.duration
     if base_dir is not None:
-        _resolve_table_file(fixed, base_dir)
+        _resolve_file_keys(fixed, base_dir)
     try:
         start = with_overrides(base, resolve(base, fixed), source=f"{source}: [set]")
     except ParameterError as exc:
         text = str(exc)
         raise ParameterError(text if text.startswith(source) else f"{source}: [set]: {text}") from None
     designs = _designs(model)
-    if base_dir is not None:  # a table file named in the spec is relative to the spec's folder
+    if base_dir is not None:  # a file named in the spec is relative to the spec's folder
         for _, design in designs:
             for values in design:
-                _resolve_table_file(values, base_dir)
+                _resolve_file_keys(values, base_dir)
     swept: list[str] = []
     for _, design in designs:
         for key in design[0]:
