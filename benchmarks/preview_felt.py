@@ -14,6 +14,12 @@ A car body rides on the rigid-body fit of its units' magnet motions
 * ``estimate_error``: the fit of the filters' guideway error (``est_d_gw - d_gw``; absent under
   perfect measurement), what a gap reference computed from the estimates would carry.
 
+And per unit [um RMS]: ``felt_at_units``, the fit of the guideway at each unit above 2 Hz (the
+part of its guideway a unit's gap must take up if the bodies are to feel none of it: the gap
+offsets of ``[preview] vehicle_felt_mean`` pass the girder band and hold back the slow part),
+and ``gap_error`` (the ride's own). On a ride without preview their ratio bounds the gap gain
+of a unit whose gap takes up what the bodies would feel.
+
 Prints one JSON object.
 """
 
@@ -56,6 +62,10 @@ def felt(ds: xr.Dataset, t0: float, t1: float | None) -> dict:
     z1 = d + np.asarray(ds["gap_error"].values[keep], dtype=float)
     out = {"magnets": band_amplitudes(z1 @ to_centres.T, fs),
            "guideway": band_amplitudes(d @ to_centres.T, fs)}
+    at_units = signal.sosfiltfilt(signal.butter(2, 2.0, "high", fs=fs, output="sos"),
+                                  d @ (B @ np.linalg.pinv(B)).T, axis=0)
+    out["felt_at_units"] = (1e6 * np.sqrt(np.mean(at_units**2, axis=0))).round(1).tolist()
+    out["gap_error"] = (1e6 * np.sqrt(np.mean((z1 - d) ** 2, axis=0))).round(1).tolist()
     est = np.asarray(ds["est_d_gw"].values[keep], dtype=float)
     if np.all(np.isfinite(est)):
         out["estimate_error"] = band_amplitudes((est - d) @ to_centres.T, fs)

@@ -209,23 +209,24 @@ def ride_map(params: ParameterSet, x_units: np.ndarray):  # noqa: ANN201
     x_units = np.asarray(x_units, dtype=float).ravel()
     rates = pv.vehicle_reports == "rate"
     try:
-        with xr.open_dataset(pv.vehicle_map_ride, engine="h5netcdf") as ds:
-            a = ds.attrs
-            problem = _map_ride_problem(ds, params, x_units)
-            if problem:
-                raise ParameterError(f"{where}: {problem}")
-            t = ds["time"].values.astype(float)
-            est = ds["est_d_gw_dot" if rates else "est_d_gw"].values.astype(float)
-            if not np.isfinite(est).any():  # a ride on perfect measurement: the truth
-                d = ds["d_gw"].values.astype(float)
-                est = np.gradient(d, t, axis=0) if rates else d
-    except (OSError, ValueError, KeyError) as exc:
-        if isinstance(exc, ParameterError):
-            raise
+        ds = xr.open_dataset(pv.vehicle_map_ride, engine="h5netcdf")
+    except (OSError, ValueError) as exc:
         raise ParameterError(f"{where}: cannot read it as a results file of the multibody study "
                              f"({type(exc).__name__}: {exc})") from None
+    with ds:
+        problem = _map_ride_problem(ds, params, x_units)
+        if problem:
+            raise ParameterError(f"{where}: {problem}")
+        name = "est_d_gw_dot" if rates else "est_d_gw"
+        if name not in ds or "d_gw" not in ds:
+            raise ParameterError(f"{where}: the results file has no {name} and d_gw per unit")
+        t = ds["time"].values.astype(float)
+        speed = float(ds.attrs["speed_mps"])
+        est = ds[name].values.astype(float)
+        if not np.isfinite(est).any():  # a ride on perfect measurement: the truth
+            d = ds["d_gw"].values.astype(float)
+            est = np.gradient(d, t, axis=0) if rates else d
     dt = float(np.median(np.diff(t)))
-    speed = float(a["speed_mps"])
     return RideMap(x_units + speed * t[0], est, dt, speed, smoothing=pv.vehicle_smoothing,
                    slow_mean=pv.vehicle_rate_mean, rates=rates,
                    misalignment=pv.map_misalignment)
