@@ -678,3 +678,31 @@ def test_the_front_units_read_the_ride_map_and_enter_the_bodies_fit_at_once():
     with pytest.raises(ValueError, match="positions"):
         VehiclePreview(TAU, V, reports="rate", ride_map=RideMap(x_units, rates, DELTA, V,
                                                                 rates=False))
+
+
+def test_a_map_reader_leaves_the_fit_before_its_map_ends_and_reads_the_store_after():
+    """Near the end of the recorded ride the front units' weights in the bodies' fit fall to 0
+    over fit_entry samples (the map knows where it ends), so that their leaving does not step
+    the fit of the units behind; past the end a reader that the store covers reads the store
+    and enters the fit anew, 1/20, 2/20, ..."""
+    x_units = 100.0 - 1.548 * np.arange(16)
+    shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
+    n_rec = 400  # the recorded ride: 400 samples, 66.7 m
+    _, rates = _record(x_units, n_rec, None, _sine_rate)
+    ride = RideMap(x_units, rates, DELTA, V)
+    prev = VehiclePreview(TAU, V, reports="rate", one_source=True, body_shapes=shapes,
+                          fit_entry=20, ride_map=ride, map_units=8)
+    w, on = [], []
+    for k in range(420):
+        X = x_units + V * DELTA * k
+        prev.step(X, _sine(X), reported=_sine_rate(X))
+        w.append(prev.fit_weights.copy())
+        on.append(prev.on_map.copy())
+    w, on = np.array(w), np.array(on)
+    last = n_rec - 1 - (TAU.size - 1)  # the last sample whose whole horizon the map covers
+    assert on[last, :8].all() and not on[last + 1, :8].any() and not on[:, 8:].any()
+    np.testing.assert_allclose(w[last - 19:last + 1, 0], np.arange(19, -1, -1) / 20, atol=1e-9)
+    assert np.all(np.abs(np.diff(w[:, :8], axis=0)) <= 1 / 20 + 1e-9)  # no step in or out
+    # unit 7 has 7 units (10.8 m) ahead: past the map it reads them, entering anew
+    np.testing.assert_allclose(w[last + 1:last + 4, 7], [1 / 20, 2 / 20, 3 / 20])
+    assert np.all(w[last + 1:, 0] == 0.0)  # nothing ahead of the front unit

@@ -354,6 +354,14 @@ class RideMap:
         """Units recorded."""
         return self.x_start.size
 
+    def remaining(self, units: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """Samples of the record left ahead of track positions ``X`` (k,) [m] for ``units``
+        (k,): how many samples later a position moving on with the recorded speed leaves the
+        record's end (negative once it has)."""
+        units = np.asarray(units, dtype=int).ravel()
+        end = self.x_start[units] + self.step * (self.values.shape[0] - 1) - self.misalignment
+        return (end - np.asarray(X, dtype=float).ravel()) / self.step
+
     def lookup(self, units: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The record of ``units`` at track positions ``X``, linear between samples.
 
@@ -375,7 +383,7 @@ class RideMap:
         X = np.asarray(X, dtype=float).reshape(units.size, -1)
         f = (X + self.misalignment - self.x_start[units, None]) / self.step
         T = self.values.shape[0]
-        inside = (f >= 0.0) & (f <= T - 1)
+        inside = (f >= -1e-9) & (f <= T - 1 + 1e-9)  # a record's ends, to rounding
         j = np.clip(np.floor(f).astype(np.int64), 0, T - 2)
         w = np.clip(f - j, 0.0, 1.0)
         u = np.broadcast_to(units[:, None], j.shape)
@@ -591,7 +599,11 @@ class VehiclePreview:
         by the vehicle than they will; without their horizon the front units stay out of the
         shared bodies' fit, which then holds most of the guideway of the units behind them.
     map_units : int
-        With ``ride_map``: how many of the front-most units read it (0: none).
+        With ``ride_map``: how many of the front-most units read it (0: none). Where the map
+        does not cover a reader's whole horizon (past the recorded ride's end) it reads the
+        store like the others; with ``body_shapes`` it leaves the bodies' fit over the last
+        ``fit_entry`` samples of its map (its weight falls as it rose) and enters it anew from
+        the store. Leaving at once made two units behind reach the voltage bound.
 
     Attributes
     ----------
@@ -604,6 +616,8 @@ class VehiclePreview:
     fit_weights : numpy.ndarray, shape (n,)
         After ``horizon`` with ``body_shapes``: each unit's weight in the bodies' fit (0 for a
         unit without a whole horizon; see ``fit_entry``).
+    on_map : numpy.ndarray of bool, shape (n,)
+        After ``horizon``: the units whose horizon came from the ride map.
 
     Notes
     -----
@@ -668,7 +682,10 @@ class VehiclePreview:
         self.ride_map = ride_map
         self.map_units = int(map_units) if ride_map is not None else 0
         self._whole_for: np.ndarray | None = None
+        self._was_on_map = np.zeros(0, dtype=bool)
         self.fit_weights = np.zeros(0)
+        self.on_map = np.zeros(0, dtype=bool)
+        self._map_left = np.zeros(0)
         self._felt_means: np.ndarray | None = None
         self._gap_offset: np.ndarray | None = None
 
@@ -753,14 +770,39 @@ class VehiclePreview:
 
     def _from_map(self, X: np.ndarray, pos: np.ndarray, stored: np.ndarray, known: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
-        """``stored`` and ``known`` (n, N + 1) with the map readers' rows read from the ride map
-        at the node positions ``pos`` (n, N + 1) [m]."""
+        """``stored`` and ``known`` (n, N + 1) with the rows of the map readers whose whole
+        horizon the ride map covers read from it at the node positions ``pos`` (n, N + 1) [m]
+        (the others keep the store's). Sets ``on_map`` and ``_map_left``."""
         readers = self.map_readers(X)
         if self.ride_map.n_units != X.size:
             raise ValueError(f"the ride map has {self.ride_map.n_units} units, the vehicle {X.size}")
+        units = np.flatnonzero(readers)
+        m_stored, m_known = self.ride_map.lookup(units, pos[readers])
+        covered = m_known.all(axis=1)
+        self.on_map = np.zeros(X.size, dtype=bool)
+        self.on_map[units[covered]] = True
+        self._map_left = np.full(X.size, np.inf)
+        self._map_left[units] = self.ride_map.remaining(units, pos[readers, -1])
         stored, known = np.array(stored, dtype=float), np.array(known, dtype=bool)
-        stored[readers], known[readers] = self.ride_map.lookup(np.flatnonzero(readers), pos[readers])
+        stored[self.on_map], known[self.on_map] = m_stored[covered], m_known[covered]
         return stored, known
+
+    def _fit_weights(self, whole: np.ndarray) -> np.ndarray:
+        """Each unit's weight in the bodies' fit (n,): the samples in a row its horizon has been
+        whole from one source (the store or the ride map) over ``fit_entry``, and for a map
+        reader also the samples the map has left over ``fit_entry``, so that a unit leaves the
+        fit before its map ends as it entered it."""
+        if self._whole_for is None or self._whole_for.shape != whole.shape:
+            self._whole_for = np.zeros(whole.shape, dtype=int)
+            self._was_on_map = np.zeros(whole.shape, dtype=bool)
+        switched = self.on_map != self._was_on_map
+        self._was_on_map = self.on_map.copy()
+        self._whole_for = np.where(whole, np.where(switched, 1, self._whole_for + 1), 0)
+        w = np.minimum(self._whole_for / self.fit_entry, 1.0)
+        if self.map_units:
+            w = np.where(self.on_map, np.minimum(w, np.clip(self._map_left / self.fit_entry,
+                                                            0.0, 1.0)), w)
+        return w
 
     def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
         """Each unit's stage parameters from what the units reported up to the last sample (the
@@ -808,10 +850,9 @@ class VehiclePreview:
         P = stage_parameters(d_nodes, self.node_times)
         if self.body is None:
             return P
-        if self._whole_for is None or self._whole_for.shape != whole.shape:
-            self._whole_for = np.zeros(whole.shape, dtype=int)
-        self._whole_for = np.where(whole, self._whole_for + 1, 0)  # samples in a row
-        self.fit_weights = np.minimum(self._whole_for / self.fit_entry, 1.0)
+        if not self.map_units:
+            self.on_map = np.zeros(X.size, dtype=bool)
+        self.fit_weights = self._fit_weights(whole)
         local = self.body.local(d_nodes, self.known_nodes, self.fit_weights)
         P = np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
         if not self.felt_mean:
