@@ -680,29 +680,46 @@ def test_the_front_units_read_the_ride_map_and_enter_the_bodies_fit_at_once():
                                                                 rates=False))
 
 
-def test_a_map_reader_leaves_the_fit_before_its_map_ends_and_reads_the_store_after():
-    """Near the end of the recorded ride the front units' weights in the bodies' fit fall to 0
-    over fit_entry samples (the map knows where it ends), so that their leaving does not step
-    the fit of the units behind; past the end a reader that the store covers reads the store
-    and enters the fit anew, 1/20, 2/20, ..."""
+def _local_steps(prev_local, local):
+    """Each unit's largest change of its local part from one sample to the next [m], the
+    horizon's advance by one node taken out (n,)."""
+    return np.abs((local[:, :-1] - local[:, :1]) - (prev_local[:, 1:] - prev_local[:, 1:2])
+                  ).max(axis=1)
+
+
+def test_the_map_readers_leave_the_fit_at_an_even_pace_and_stay_out():
+    """Over the last map_exit samples of the recorded ride the local parts of the units behind
+    move from the fit with the front units to the fit without them at an even pace: no sample
+    moves them by more than twice the 1 / map_exit share of what leaving at once (map_exit = 1)
+    moves them by in one sample. Past the map the readers read the store (unit 7 has 7 units,
+    10.8 m, ahead) but stay out of the fit."""
     x_units = 100.0 - 1.548 * np.arange(16)
     shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
     n_rec = 400  # the recorded ride: 400 samples, 66.7 m
     _, rates = _record(x_units, n_rec, None, _sine_rate)
-    ride = RideMap(x_units, rates, DELTA, V)
-    prev = VehiclePreview(TAU, V, reports="rate", one_source=True, body_shapes=shapes,
-                          fit_entry=20, ride_map=ride, map_units=8)
-    w, on = [], []
-    for k in range(420):
-        X = x_units + V * DELTA * k
-        prev.step(X, _sine(X), reported=_sine_rate(X))
-        w.append(prev.fit_weights.copy())
-        on.append(prev.on_map.copy())
-    w, on = np.array(w), np.array(on)
     last = n_rec - 1 - (TAU.size - 1)  # the last sample whose whole horizon the map covers
-    assert on[last, :8].all() and not on[last + 1, :8].any() and not on[:, 8:].any()
-    np.testing.assert_allclose(w[last - 19:last + 1, 0], np.arange(19, -1, -1) / 20, atol=1e-9)
-    assert np.all(np.abs(np.diff(w[:, :8], axis=0)) <= 1 / 20 + 1e-9)  # no step in or out
-    # unit 7 has 7 units (10.8 m) ahead: past the map it reads them, entering anew
-    np.testing.assert_allclose(w[last + 1:last + 4, 7], [1 / 20, 2 / 20, 3 / 20])
-    assert np.all(w[last + 1:, 0] == 0.0)  # nothing ahead of the front unit
+    steps = {}
+    for exit_ in (1, 100):
+        prev = VehiclePreview(TAU, V, reports="rate", one_source=True, body_shapes=shapes,
+                              fit_entry=20, ride_map=RideMap(x_units, rates, DELTA, V),
+                              map_units=8, map_exit=exit_)
+        w, on, step, before = [], [], [], None
+        for k in range(420):
+            X = x_units + V * DELTA * k
+            P = prev.step(X, _sine(X), reported=_sine_rate(X))
+            if before is not None:
+                step.append(_local_steps(before, P[:, :, 2])[8:].max())
+            before = P[:, :, 2].copy()
+            w.append(prev.fit_weights.copy())
+            on.append(prev.on_map.copy())
+        w, on, step = np.array(w), np.array(on), np.array([0.0] + step)
+        steps[exit_] = step
+        assert on[last, :8].all() and not on[last + 1:, :8].any() and not on[:, 8:].any()
+        assert np.all(w[last + 1:, :8] == 0.0) and np.all(w[last + 1:, 8:] == 1.0)
+        assert prev.known_nodes[7] == TAU.size and prev.known_nodes[0] == 0  # the store's
+    at_once = steps[1][last - 100:last + 20].max()  # the whole move in one sample
+    assert at_once > 1e-4  # [m]: the readers hold much of the front body's fit
+    assert steps[100][last - 100:last + 20].max() < 2.0 * at_once / 100  # an even pace
+    assert steps[100][200:last - 100].max() < 1e-12  # before it: the exact profile, no step
+    with pytest.raises(ValueError, match="map_exit"):
+        VehiclePreview(TAU, V, map_exit=0)

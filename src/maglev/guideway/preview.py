@@ -601,9 +601,14 @@ class VehiclePreview:
     map_units : int
         With ``ride_map``: how many of the front-most units read it (0: none). Where the map
         does not cover a reader's whole horizon (past the recorded ride's end) it reads the
-        store like the others; with ``body_shapes`` it leaves the bodies' fit over the last
-        ``fit_entry`` samples of its map (its weight falls as it rose) and enters it anew from
-        the store. Leaving at once made two units behind reach the voltage bound.
+        store like the others; with ``body_shapes`` the local parts move from the fit with
+        the readers to the fit without them over the last ``map_exit`` samples of the map, and
+        a reader whose map has ended stays out of the fit.
+    map_exit : int
+        With ``ride_map`` and ``body_shapes``: over how many samples before the map ends its
+        readers leave the fit. The front of the fit changes most then: unit 10's local part
+        went from 0.7 to 0.1 mm; leaving at once, or over 20 samples, put units 10 and 11 at
+        the voltage bound.
 
     Attributes
     ----------
@@ -641,7 +646,7 @@ class VehiclePreview:
                  reports: str = "position", rate_mean: int = 0,
                  body_shapes: np.ndarray | None = None, felt_mean: int = 0,
                  learn: bool = True, fit_entry: int = 1, ride_map: RideMap | None = None,
-                 map_units: int = 0) -> None:
+                 map_units: int = 0, map_exit: int = 1) -> None:
         if reports not in ("position", "rate"):
             raise ValueError(f"reports must be 'position' or 'rate', got {reports!r}")
         self.reports = reports
@@ -681,8 +686,12 @@ class VehiclePreview:
                              f"the units report {reports}s")
         self.ride_map = ride_map
         self.map_units = int(map_units) if ride_map is not None else 0
+        if map_exit < 1:
+            raise ValueError(f"map_exit must be >= 1 sample, got {map_exit!r}")
+        self.map_exit = int(map_exit)
         self._whole_for: np.ndarray | None = None
-        self._was_on_map = np.zeros(0, dtype=bool)
+        self._map_ended = np.zeros(0, dtype=bool)
+        self.map_readers_now = np.zeros(0, dtype=bool)
         self.fit_weights = np.zeros(0)
         self.on_map = np.zeros(0, dtype=bool)
         self._map_left = np.zeros(0)
@@ -773,7 +782,7 @@ class VehiclePreview:
         """``stored`` and ``known`` (n, N + 1) with the rows of the map readers whose whole
         horizon the ride map covers read from it at the node positions ``pos`` (n, N + 1) [m]
         (the others keep the store's). Sets ``on_map`` and ``_map_left``."""
-        readers = self.map_readers(X)
+        readers = self.map_readers_now = self.map_readers(X)
         if self.ride_map.n_units != X.size:
             raise ValueError(f"the ride map has {self.ride_map.n_units} units, the vehicle {X.size}")
         units = np.flatnonzero(readers)
@@ -789,20 +798,31 @@ class VehiclePreview:
 
     def _fit_weights(self, whole: np.ndarray) -> np.ndarray:
         """Each unit's weight in the bodies' fit (n,): the samples in a row its horizon has been
-        whole from one source (the store or the ride map) over ``fit_entry``, and for a map
-        reader also the samples the map has left over ``fit_entry``, so that a unit leaves the
-        fit before its map ends as it entered it."""
+        whole over ``fit_entry``; 0 for a map reader whose map has ended (it stays out)."""
         if self._whole_for is None or self._whole_for.shape != whole.shape:
             self._whole_for = np.zeros(whole.shape, dtype=int)
-            self._was_on_map = np.zeros(whole.shape, dtype=bool)
-        switched = self.on_map != self._was_on_map
-        self._was_on_map = self.on_map.copy()
-        self._whole_for = np.where(whole, np.where(switched, 1, self._whole_for + 1), 0)
+            self._map_ended = np.zeros(whole.shape, dtype=bool)
+        self._whole_for = np.where(whole, self._whole_for + 1, 0)
         w = np.minimum(self._whole_for / self.fit_entry, 1.0)
         if self.map_units:
-            w = np.where(self.on_map, np.minimum(w, np.clip(self._map_left / self.fit_entry,
-                                                            0.0, 1.0)), w)
+            self._map_ended |= self.map_readers_now & ~self.on_map & (self._map_left < 0)
+            w = np.where(self._map_ended, 0.0, w)
         return w
+
+    def _local(self, d_nodes: np.ndarray) -> np.ndarray:
+        """The local parts (n, N + 1) [m] (``SharedBody.local`` with ``fit_weights``); over the
+        last ``map_exit`` samples of the ride map, blended linearly into those without its
+        readers, so that the fit of the units behind moves from the one to the other at an even
+        pace (a reader's weight ramped down instead moved it mostly in the last few samples:
+        the readers dominate the fit at the vehicle's front end)."""
+        local = self.body.local(d_nodes, self.known_nodes, self.fit_weights)
+        leaving = self.on_map & (self._map_left < self.map_exit) if self.map_units else None
+        if leaving is None or not leaving.any():
+            return local
+        a = float(np.clip(self._map_left[leaving].min() / self.map_exit, 0.0, 1.0))
+        without = self.body.local(d_nodes, self.known_nodes,
+                                  np.where(leaving, 0.0, self.fit_weights))
+        return a * local + (1.0 - a) * without
 
     def horizon(self, X: np.ndarray, d_anchor: np.ndarray) -> np.ndarray:
         """Each unit's stage parameters from what the units reported up to the last sample (the
@@ -853,7 +873,7 @@ class VehiclePreview:
         if not self.map_units:
             self.on_map = np.zeros(X.size, dtype=bool)
         self.fit_weights = self._fit_weights(whole)
-        local = self.body.local(d_nodes, self.known_nodes, self.fit_weights)
+        local = self._local(d_nodes)
         P = np.concatenate([P, stage_parameters(local, self.node_times)], axis=-1)
         if not self.felt_mean:
             return P

@@ -325,7 +325,8 @@ def preview_source(params: ParameterSet, node_times, *, profile: GuidewayProfile
                               felt_mean=pv.vehicle_felt_mean if pv.vehicle_body == "shared"
                               and pv.vehicle_gap_reference == "local" else 0,
                               learn=pv.vehicle_learn, fit_entry=pv.vehicle_fit_entry,
-                              ride_map=ride_map, map_units=pv.vehicle_map_units)
+                              ride_map=ride_map, map_units=pv.vehicle_map_units,
+                              map_exit=pv.vehicle_map_exit)
     gmap = guideway_map(profile or GuidewayProfile(None, None), params.preview)
     return MapPreview(gmap, node_times, speed)
 
