@@ -691,7 +691,7 @@ class VehiclePreview:
         self.map_exit = int(map_exit)
         self._whole_for: np.ndarray | None = None
         self._map_ended = np.zeros(0, dtype=bool)
-        self.map_readers_now = np.zeros(0, dtype=bool)
+        self._readers = np.zeros(0, dtype=bool)
         self.fit_weights = np.zeros(0)
         self.on_map = np.zeros(0, dtype=bool)
         self._map_left = np.zeros(0)
@@ -782,7 +782,7 @@ class VehiclePreview:
         """``stored`` and ``known`` (n, N + 1) with the rows of the map readers whose whole
         horizon the ride map covers read from it at the node positions ``pos`` (n, N + 1) [m]
         (the others keep the store's). Sets ``on_map`` and ``_map_left``."""
-        readers = self.map_readers_now = self.map_readers(X)
+        readers = self._readers = self.map_readers(X)
         if self.ride_map.n_units != X.size:
             raise ValueError(f"the ride map has {self.ride_map.n_units} units, the vehicle {X.size}")
         units = np.flatnonzero(readers)
@@ -805,7 +805,7 @@ class VehiclePreview:
         self._whole_for = np.where(whole, self._whole_for + 1, 0)
         w = np.minimum(self._whole_for / self.fit_entry, 1.0)
         if self.map_units:
-            self._map_ended |= self.map_readers_now & ~self.on_map & (self._map_left < 0)
+            self._map_ended |= self._readers & ~self.on_map & (self._map_left < 0)
             w = np.where(self._map_ended, 0.0, w)
         return w
 
