@@ -288,8 +288,9 @@ class PreviewParams(Section):
         "front-most units read their horizon from it instead of from the units ahead [-]")
     vehicle_map_exit: int = Field(
         200, ge=1, le=100000, description="vehicle preview with vehicle_map_ride and a shared "
-        "body: over how many samples before its map ends a front unit leaves the bodies' fit, "
-        "its weight falling linearly (after it, it reads the units ahead) [samples]")
+        "body: over how many samples before the map ends the local parts move linearly from "
+        "the bodies' fit with its readers to the fit without them (after it the readers read "
+        "the units ahead and stay out of the fit) [samples]")
     body_reference: Literal["held", "guideway"] = Field(
         "held", description="with a preview (vehicle or map), the cost's body-position reference: "
         "relative to the guideway at the horizon's start ('held') or at each stage ('guideway': "
