@@ -34,6 +34,7 @@ import xarray as xr
 from scipy import signal
 
 from maglev.config import params_from_dict
+from maglev.guideway.preview import SharedBody
 from maglev.vehicle.multibody.layout import body_shapes, vehicle_layout
 
 BANDS_HZ = ((0.5, 1.5), (1.5, 5.0), (6.0, 7.5), (12.0, 15.0))
@@ -62,8 +63,9 @@ def felt(ds: xr.Dataset, t0: float, t1: float | None) -> dict:
     z1 = d + np.asarray(ds["gap_error"].values[keep], dtype=float)
     out = {"magnets": band_amplitudes(z1 @ to_centres.T, fs),
            "guideway": band_amplitudes(d @ to_centres.T, fs)}
+    body = SharedBody(B)
     at_units = signal.sosfiltfilt(signal.butter(2, 2.0, "high", fs=fs, output="sos"),
-                                  d @ (B @ np.linalg.pinv(B)).T, axis=0)
+                                  np.array([body.felt(row) for row in d]), axis=0)
     out["felt_at_units"] = (1e6 * np.sqrt(np.mean(at_units**2, axis=0))).round(1).tolist()
     out["gap_error"] = (1e6 * np.sqrt(np.mean((z1 - d) ** 2, axis=0))).round(1).tolist()
     est = np.asarray(ds["est_d_gw"].values[keep], dtype=float)

@@ -594,11 +594,10 @@ def test_a_rate_store_can_take_off_the_estimates_slowly_wandering_mean():
         VehiclePreview(TAU, V, reports="rate", rate_mean=-1)
 
 
-def _record(x_start, n_samples, profile, rate):
-    """Every unit's rate record (n_samples, n) [m/s] riding at V from ``x_start`` (n,) over
-    ``profile`` plus 1e-5 m times its index (each unit its own guideway: its rate is the same)."""
-    X = x_start[None, :] + V * DELTA * np.arange(n_samples)[:, None]
-    return X, rate(X)
+def _record(x_start, n_samples, rate):
+    """Every unit's rate record (n_samples, n) [m/s]: ``rate`` of the track positions it passed
+    riding at V from ``x_start`` (n,), one per sample."""
+    return rate(x_start[None, :] + V * DELTA * np.arange(n_samples)[:, None])
 
 
 def test_a_ride_map_reads_each_units_own_record_at_its_track_positions():
@@ -608,7 +607,7 @@ def test_a_ride_map_reads_each_units_own_record_at_its_track_positions():
     record; a misalignment reads it that far ahead."""
     x_start = 100.0 - 1.548 * np.arange(4)
     scale = 1.0 + np.arange(4)  # each unit's own record: the rates differ by this factor
-    _, rates = _record(x_start, 2000, _sine, lambda X: _sine_rate(X) * scale)
+    rates = _record(x_start, 2000, lambda X: _sine_rate(X) * scale)
     ride = RideMap(x_start, rates, DELTA, V)
     pos = x_start[[2, 0], None] + 30.0 + V * TAU[None, :]
     got, known = ride.lookup(np.array([2, 0]), pos)
@@ -630,7 +629,7 @@ def test_the_ride_maps_smoothing_has_no_lag_and_takes_off_a_wandering_mean():
     |sinc(6.73 Hz x 1 s)| = 3 % of it, the two in a row 0.1 % (0.2 % allowed)."""
     x_start = np.array([0.0])
     wave = lambda X: 1e-3 * np.cos(2 * np.pi * X / 24.768) * 2 * np.pi * V / 24.768  # noqa: E731
-    _, rates = _record(x_start, 12000, None, lambda X: wave(X) + 2e-3)
+    rates = _record(x_start, 12000, lambda X: wave(X) + 2e-3)
     ride = RideMap(x_start, rates, DELTA, V, smoothing=20, slow_mean=1000)
     pos = np.linspace(800.0, 1200.0, 801)[None, :]
     got, known = ride.lookup(np.array([0]), pos)
@@ -652,7 +651,7 @@ def test_the_front_units_read_the_ride_map_and_enter_the_bodies_fit_at_once():
     horizon is the one without a map). Without a map, or with map_units = 0, nothing changes."""
     x_units = 100.0 - 1.548 * np.arange(16)
     shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
-    _, rates = _record(x_units - 10.0, 3000, None, _sine_rate)  # the ride began 10 m back
+    rates = _record(x_units - 10.0, 3000, _sine_rate)  # the ride began 10 m back
     ride = RideMap(x_units - 10.0, rates, DELTA, V)
     kw = dict(reports="rate", one_source=True, body_shapes=shapes)
     mapped = VehiclePreview(TAU, V, ride_map=ride, map_units=6, **kw)
@@ -696,7 +695,7 @@ def test_the_map_readers_leave_the_fit_at_an_even_pace_and_stay_out():
     x_units = 100.0 - 1.548 * np.arange(16)
     shapes = _hat_shapes(x_units - x_units.mean(), np.array([12.5, -12.5]))
     n_rec = 400  # the recorded ride: 400 samples, 66.7 m
-    _, rates = _record(x_units, n_rec, None, _sine_rate)
+    rates = _record(x_units, n_rec, _sine_rate)
     last = n_rec - 1 - (TAU.size - 1)  # the last sample whose whole horizon the map covers
     steps = {}
     for exit_ in (1, 100):

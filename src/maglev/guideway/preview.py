@@ -690,7 +690,6 @@ class VehiclePreview:
             raise ValueError(f"map_exit must be >= 1 sample, got {map_exit!r}")
         self.map_exit = int(map_exit)
         self._whole_for: np.ndarray | None = None
-        self._map_ended = np.zeros(0, dtype=bool)
         self._readers = np.zeros(0, dtype=bool)
         self.fit_weights = np.zeros(0)
         self.on_map = np.zeros(0, dtype=bool)
@@ -801,12 +800,11 @@ class VehiclePreview:
         whole over ``fit_entry``; 0 for a map reader whose map has ended (it stays out)."""
         if self._whole_for is None or self._whole_for.shape != whole.shape:
             self._whole_for = np.zeros(whole.shape, dtype=int)
-            self._map_ended = np.zeros(whole.shape, dtype=bool)
         self._whole_for = np.where(whole, self._whole_for + 1, 0)
         w = np.minimum(self._whole_for / self.fit_entry, 1.0)
         if self.map_units:
-            self._map_ended |= self._readers & ~self.on_map & (self._map_left < 0)
-            w = np.where(self._map_ended, 0.0, w)
+            ended = self._readers & ~self.on_map & (self._map_left < 0)  # stays so: X grows
+            w = np.where(ended, 0.0, w)
         return w
 
     def _local(self, d_nodes: np.ndarray) -> np.ndarray:
